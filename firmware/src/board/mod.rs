@@ -1,0 +1,1 @@
+//! Board drivers and wiring (placeholder until the drivers land).

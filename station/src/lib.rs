@@ -1,0 +1,2 @@
+//! # emergent-station (placeholder)
+#![no_std]

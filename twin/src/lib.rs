@@ -1,0 +1,1 @@
+//! # emergent-twin (placeholder)
