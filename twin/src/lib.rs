@@ -14,4 +14,5 @@
 //! read), randomness is seeded, and the same inputs give the same outputs bit
 //! for bit.
 
+pub mod battery;
 pub mod flash;
