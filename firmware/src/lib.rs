@@ -21,6 +21,7 @@
 pub mod board;
 pub mod fixed_point;
 pub mod frame;
+pub mod organism;
 pub mod schema;
 
 /// The CRC-32 used for fingerprints, blobs and snapshots (ISO-HDLC, as zlib).

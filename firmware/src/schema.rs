@@ -130,39 +130,57 @@ impl<const S: usize, const A: usize> BodySchema<S, A> {
     /// names. Stable across targets (no `usize`, no `Hash`).
     pub fn fingerprint(&self) -> u32 {
         let mut digest = crate::CRC32.digest();
-        let mut buf = [0u8; 64];
-        let mut feed = |value: &dyn erased::Canonical| {
-            if let Ok(bytes) = value.encode(&mut buf) {
-                digest.update(bytes);
-            }
-        };
-        feed(&(self.sensors.len() as u8, self.actuators.len() as u8));
+        canonical::feed(&mut digest, &(self.sensors.len() as u8, self.actuators.len() as u8));
         for s in &self.sensors {
-            feed(&(s.kind, s.min, s.max, s.rate_hz, s.mount_deg, s.place_bins));
+            canonical::feed(&mut digest, &s.canonical());
         }
         for a in &self.actuators {
-            feed(&(
-                a.kind,
-                (a.min, a.max, a.rate_limit, a.safe_min, a.safe_max),
-                (a.energy_cost, a.fatigue_cost, a.drift),
-            ));
+            canonical::feed(&mut digest, &a.canonical());
         }
         digest.finalize()
     }
 }
 
-/// A tiny object-safe wrapper so the fingerprint can feed tuples of mixed
-/// types through one closure.
-mod erased {
-    use serde::Serialize;
-
-    pub trait Canonical {
-        fn encode<'b>(&self, buf: &'b mut [u8]) -> postcard::Result<&'b mut [u8]>;
+impl SensorChannel {
+    /// Every field but the name, in a fixed order.
+    fn canonical(&self) -> impl Serialize {
+        (self.kind, self.min, self.max, self.rate_hz, self.mount_deg, self.place_bins)
     }
 
-    impl<T: Serialize> Canonical for T {
-        fn encode<'b>(&self, buf: &'b mut [u8]) -> postcard::Result<&'b mut [u8]> {
-            postcard::to_slice(self, buf)
+    /// CRC-32 of this channel's canonical descriptor: how memory keys name a
+    /// channel without using its index.
+    pub fn descriptor_hash(&self) -> u32 {
+        let mut digest = crate::CRC32.digest();
+        canonical::feed(&mut digest, &self.canonical());
+        digest.finalize()
+    }
+
+    /// Whether two channels are the same kind of sensor, bar the name.
+    pub fn same_descriptor(&self, other: &Self) -> bool {
+        self.descriptor_hash() == other.descriptor_hash()
+    }
+}
+
+impl ActuatorChannel {
+    /// Every field but the name, in a fixed order.
+    fn canonical(&self) -> impl Serialize {
+        (
+            self.kind,
+            (self.min, self.max, self.rate_limit, self.safe_min, self.safe_max),
+            (self.energy_cost, self.fatigue_cost, self.drift),
+        )
+    }
+}
+
+mod canonical {
+    use serde::Serialize;
+
+    /// Feeds the postcard encoding of `value` to a CRC digest. Descriptors
+    /// are a few bytes, far below the buffer.
+    pub fn feed(digest: &mut crc::Digest<'_, u32>, value: &impl Serialize) {
+        let mut buf = [0u8; 64];
+        if let Ok(bytes) = postcard::to_slice(value, &mut buf) {
+            digest.update(bytes);
         }
     }
 }

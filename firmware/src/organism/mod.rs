@@ -1,0 +1,529 @@
+//! The organism: the homeostatic core loop, run once per sensor frame.
+//!
+//! 1. sense: clamp each count into its channel's range, normalise to [0, 1];
+//! 2. physiology: couplings feed the seven variables ([`physiology`]);
+//! 3. drives: band deviations ([`drives`]);
+//! 4. observe and learn: the contingency from last tick's action delta to
+//!    this tick's sensor delta ([`contingency_memory`]), credit traced back
+//!    over recent contingencies ([`eligibility_traces`]), place values
+//!    propagated across transitions ([`spatial_memory`]);
+//! 5. act: `a = clamp(ρ·a' + (1−ρ)·drift + fuzz·√(1−ρ²)·ε + contingency bias
+//!    + spatial bias)` per actuator, then range, safety envelope and rate
+//!    limit.
+//!
+//! What it must not know: what any channel means. It reads indices,
+//! descriptors and the coupling table; it never reads a channel name.
+//!
+//! Invariants: a tick never allocates and does bounded work (one
+//! contingency set to learn, one to bias, the place cells, one trace ring);
+//! the same configuration and seed give the same actions bit for bit;
+//! every action count lies inside its actuator's envelope and rate limit.
+
+pub mod action_code;
+pub mod contingency_memory;
+pub mod coupling;
+pub mod drives;
+pub mod eligibility_traces;
+pub mod keys;
+pub mod params;
+pub mod physiology;
+pub mod rng;
+pub mod spatial_memory;
+
+use crate::fixed_point::{Fx, ONE, ZERO, filter_gain, ratio, sqrt, unit};
+use crate::frame::{ActionFrame, SensorFrame};
+use crate::schema::{BodySchema, SchemaError};
+use contingency_memory::{ContingencyKey, ContingencyMemory, DecayTable};
+use coupling::{Coupling, CouplingError, MAX_COUPLINGS, Mode, VARIABLES, Variable};
+use drives::Drives;
+use eligibility_traces::{EligibilityTraces, TraceEntry, TraceWeights};
+use heapless::Vec;
+use keys::KeySum;
+use params::{Ablations, OrganismParams};
+use physiology::{Physiology, PhysiologyGains, PhysiologyInputs, PhysiologyRates};
+use rng::Rng;
+use spatial_memory::{SpatialMemory, TdParams};
+
+/// Default contingency capacity.
+pub const DEFAULT_CAPACITY: usize = 1024;
+
+/// Everything a run configures: the body, its couplings, the numbers, the
+/// switches and the seed. The serial link carries exactly this.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct OrganismConfig<const S: usize, const A: usize> {
+    /// The body.
+    pub schema: BodySchema<S, A>,
+    /// Which channels feed which variables.
+    pub couplings: Vec<Coupling, MAX_COUPLINGS>,
+    /// The loop's numbers.
+    pub params: OrganismParams,
+    /// Mechanisms switched off.
+    pub ablations: Ablations,
+    /// Seed of the organism's random stream.
+    pub seed: u64,
+}
+
+impl<const S: usize, const A: usize> OrganismConfig<S, A> {
+    /// A body with no channels and default parameters.
+    pub const fn empty() -> Self {
+        Self {
+            schema: BodySchema::empty(),
+            couplings: Vec::new(),
+            params: OrganismParams::DEFAULT,
+            ablations: Ablations {
+                no_noise: false,
+                frozen_contingencies: false,
+                cleared_spatial: false,
+                flat_drives: false,
+                masked_channels: 0,
+                randomised_channels: 0,
+                energy_decoupled: false,
+            },
+            seed: 0,
+        }
+    }
+}
+
+/// Why a configuration was refused.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ConfigError {
+    /// The body schema is inconsistent.
+    Schema(SchemaError),
+    /// A coupling is inconsistent with the body.
+    Coupling(CouplingError),
+}
+
+/// Numbers derived from the configuration once, so the tick needs no
+/// transcendental functions.
+#[derive(Clone, Debug, PartialEq, Eq)]
+struct Derived<const S: usize> {
+    descriptor: [u32; S],
+    coupling_gain: [Fx; MAX_COUPLINGS],
+    physiology: PhysiologyGains,
+    decay: DecayTable,
+    traces: TraceWeights,
+    innovation: Fx,
+    place_gain: Fx,
+    change_gain: Fx,
+}
+
+impl<const S: usize> Derived<S> {
+    const fn empty() -> Self {
+        Self {
+            descriptor: [0; S],
+            coupling_gain: [ZERO; MAX_COUPLINGS],
+            physiology: PhysiologyGains {
+                level: [ZERO; VARIABLES],
+                arousal: ZERO,
+                curiosity: ZERO,
+            },
+            decay: DecayTable::NONE,
+            traces: TraceWeights::NONE,
+            innovation: ZERO,
+            place_gain: ZERO,
+            change_gain: ZERO,
+        }
+    }
+
+    fn of<const A: usize>(config: &OrganismConfig<S, A>) -> Self {
+        let p = &config.params;
+        let mut descriptor = [0; S];
+        for (d, ch) in descriptor.iter_mut().zip(&config.schema.sensors) {
+            *d = ch.descriptor_hash();
+        }
+        let mut coupling_gain = [ZERO; MAX_COUPLINGS];
+        for (k, c) in coupling_gain.iter_mut().zip(&config.couplings) {
+            *k = c.precomputed_gain();
+        }
+        let rho = p.persistence.clamp(ZERO, ONE);
+        Self {
+            descriptor,
+            coupling_gain,
+            physiology: PhysiologyGains {
+                level: p.level_tau_ticks.map(filter_gain),
+                arousal: filter_gain(p.arousal_tau_ticks),
+                curiosity: filter_gain(p.curiosity_tau_ticks),
+            },
+            decay: DecayTable::new(p.decay, p.unmatched_decay_factor),
+            traces: TraceWeights::new(p.trace_lambda),
+            innovation: sqrt(ONE - rho * rho),
+            place_gain: filter_gain(p.place_tau_ticks),
+            change_gain: filter_gain(p.change_mean_tau_ticks),
+        }
+    }
+}
+
+/// Everything the organism has lived: the part a life-state blob carries.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Life<const S: usize, const A: usize, const C: usize> {
+    /// Ticks alive.
+    pub age: u32,
+    /// The slow variables.
+    pub physiology: Physiology,
+    /// Per coupling row: its transform's state (pain charge, coulombs).
+    pub coupling_state: [Fx; MAX_COUPLINGS],
+    /// Per channel: last tick's normalised value.
+    pub previous: [Fx; S],
+    /// Per channel: the slow reading that keys place cells.
+    pub slow: [Fx; S],
+    /// Running mean of the per-tick sensor change.
+    pub change_mean: Fx,
+    /// Per actuator: last tick's command in counts.
+    pub previous_counts: [i16; A],
+    /// Code of last tick's action delta.
+    pub previous_action_code: u16,
+    /// Context last tick.
+    pub previous_context: u16,
+    /// Total drive last tick.
+    pub previous_total_drive: Fx,
+    /// Energy and fatigue cost of last tick's action.
+    pub effort: (Fx, Fx),
+    /// The random stream.
+    pub rng: Rng,
+    /// Contingencies.
+    pub memory: ContingencyMemory<C>,
+    /// Recent contingencies, for credit.
+    pub traces: EligibilityTraces,
+    /// Places.
+    pub spatial: SpatialMemory<A>,
+}
+
+impl<const S: usize, const A: usize, const C: usize> Life<S, A, C> {
+    /// A newborn with the given random stream.
+    pub const fn newborn(rng: Rng) -> Self {
+        Self {
+            age: 0,
+            physiology: Physiology::NEWBORN,
+            coupling_state: [ZERO; MAX_COUPLINGS],
+            previous: [ZERO; S],
+            slow: [ZERO; S],
+            change_mean: ZERO,
+            previous_counts: [0; A],
+            previous_action_code: 0,
+            previous_context: 0,
+            previous_total_drive: ZERO,
+            effort: (ZERO, ZERO),
+            rng,
+            memory: ContingencyMemory::new(),
+            traces: EligibilityTraces::EMPTY,
+            spatial: SpatialMemory::new(),
+        }
+    }
+}
+
+/// What the last tick computed, for telemetry and tests (not life state).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct TickTrace {
+    /// Drives after this tick's physiology update.
+    pub drives: Drives,
+    /// The noise scale used.
+    pub fuzz: Fx,
+    /// Novelty of the contingency observed.
+    pub novelty: Fx,
+    /// The place cell occupied.
+    pub place_cell: u8,
+    /// Whether a contingency bias acted.
+    pub contingency_bias: bool,
+    /// Whether a spatial bias acted.
+    pub spatial_bias: bool,
+}
+
+/// The organism: configuration, derived constants, and its life.
+///
+/// `const`-constructible so firmware can place it in a `static` and never
+/// move tens of KiB through an MCU stack; configure and restore in place.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Organism<const S: usize, const A: usize, const C: usize = DEFAULT_CAPACITY> {
+    config: OrganismConfig<S, A>,
+    derived: Derived<S>,
+    life: Life<S, A, C>,
+    last: TickTrace,
+}
+
+impl<const S: usize, const A: usize, const C: usize> Default for Organism<S, A, C> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
+    const CHECKED: () = {
+        assert!(S <= 32, "channel masks are u32");
+        assert!(A <= action_code::MAX_CODED_ACTUATORS, "action codes fit u16");
+    };
+
+    /// An unconfigured organism with no channels.
+    pub const fn new() -> Self {
+        let () = Self::CHECKED;
+        Self {
+            config: OrganismConfig::empty(),
+            derived: Derived::empty(),
+            life: Life::newborn(Rng::from_seed(0)),
+            last: TickTrace {
+                drives: Drives {
+                    values: [ZERO; VARIABLES],
+                },
+                fuzz: ZERO,
+                novelty: ZERO,
+                place_cell: 0,
+                contingency_bias: false,
+                spatial_bias: false,
+            },
+        }
+    }
+
+    /// Takes a configuration and starts a newborn life in place.
+    pub fn configure(&mut self, config: &OrganismConfig<S, A>) -> Result<(), ConfigError> {
+        config.schema.validate().map_err(ConfigError::Schema)?;
+        for (row, c) in config.couplings.iter().enumerate() {
+            c.validate(row, config.schema.sensors.len())
+                .map_err(ConfigError::Coupling)?;
+        }
+        self.config.clone_from(config);
+        self.derived = Derived::of(config);
+        self.life = Life::newborn(Rng::from_seed(config.seed));
+        for (state, c) in self.life.coupling_state.iter_mut().zip(&config.couplings) {
+            *state = c.initial_state();
+        }
+        for (count, a) in self.life.previous_counts.iter_mut().zip(&config.schema.actuators) {
+            *count = centre(a.min, a.max).clamp(a.safe_min, a.safe_max);
+        }
+        self.last = TickTrace::default();
+        Ok(())
+    }
+
+    /// The configuration in force.
+    pub fn config(&self) -> &OrganismConfig<S, A> {
+        &self.config
+    }
+
+    /// The life lived so far.
+    pub fn life(&self) -> &Life<S, A, C> {
+        &self.life
+    }
+
+    /// Mutable life, for restoring a snapshot in place.
+    pub(crate) fn life_mut(&mut self) -> &mut Life<S, A, C> {
+        &mut self.life
+    }
+
+    /// What the last tick computed.
+    pub fn last_tick(&self) -> &TickTrace {
+        &self.last
+    }
+
+    /// Ticks alive.
+    pub fn age(&self) -> u32 {
+        self.life.age
+    }
+
+    /// One turn of the loop: a sensor frame in, an action frame out.
+    pub fn tick(&mut self, frame: &SensorFrame<S>) -> ActionFrame<A> {
+        let cfg = &self.config;
+        let p = &cfg.params;
+        let ab = &cfg.ablations;
+        let d = &self.derived;
+        let life = &mut self.life;
+        let sensors = &cfg.schema.sensors;
+        let n = sensors.len();
+
+        // 1. Sense.
+        let mut counts = [0i16; S];
+        let mut now = [ZERO; S];
+        let mut change_bits: i64 = 0;
+        for (i, ch) in sensors.iter().enumerate() {
+            let bit = 1u32 << i;
+            let raw = if ab.masked_channels & bit != 0 {
+                centre(ch.min, ch.max)
+            } else if ab.randomised_channels & bit != 0 {
+                let span = i32::from(ch.max) - i32::from(ch.min);
+                let r = (i64::from(life.rng.next_u32() >> 16) * i64::from(span)) >> 16;
+                (i32::from(ch.min) + r as i32) as i16
+            } else {
+                frame.counts[i].clamp(ch.min, ch.max)
+            };
+            counts[i] = raw;
+            now[i] = unit(ratio(i32::from(raw) - i32::from(ch.min), i32::from(ch.max) - i32::from(ch.min)));
+            if life.age == 0 {
+                life.previous[i] = now[i];
+                life.slow[i] = now[i];
+            }
+            change_bits += i64::from((now[i] - life.previous[i]).abs().to_bits());
+        }
+        let change = Fx::from_bits((change_bits / n.max(1) as i64) as i32);
+        life.change_mean += (change - life.change_mean) * d.change_gain;
+
+        // 2. Couplings.
+        let mut input = PhysiologyInputs {
+            effort_energy: life.effort.0,
+            effort_fatigue: life.effort.1,
+            change,
+            change_mean: life.change_mean,
+            ..PhysiologyInputs::default()
+        };
+        for (row, c) in cfg.couplings.iter().enumerate() {
+            let state = &mut life.coupling_state[row];
+            let v = c.contribution(&now[..n], &life.previous[..n], &counts[..n], state, d.coupling_gain[row]);
+            if ab.energy_decoupled && c.target == Variable::Energy {
+                continue;
+            }
+            let t = c.target.index();
+            match c.mode {
+                Mode::Level => {
+                    input.level[t] = input.level[t].saturating_add(v);
+                    input.has_level[t] = true;
+                }
+                Mode::Impulse => input.impulse[t] = input.impulse[t].saturating_add(v),
+            }
+        }
+
+        // 3. Observe the contingency last tick's action change led to.
+        let mut sensor_delta = KeySum::default();
+        for i in 0..n {
+            let q = action_code::quantise(now[i] - life.previous[i], p.delta_deadband);
+            if q != 0 {
+                sensor_delta.add(d.descriptor[i], i32::from(q));
+            }
+        }
+        let observed = ContingencyKey {
+            action: life.previous_action_code,
+            context: life.previous_context,
+            sensor: sensor_delta.finish(),
+        };
+        let frozen = ab.frozen_contingencies;
+        input.novelty = ONE;
+        if life.age > 0 {
+            let obs = life.memory.observe(observed, life.age, p.learn, &d.decay, frozen);
+            input.novelty = obs.novelty;
+            if let Some(slot) = obs.slot {
+                life.traces.push(TraceEntry { slot, key: observed });
+            }
+        }
+
+        // 4. Physiology and drives.
+        let rates = PhysiologyRates {
+            safety_recovery: p.safety_recovery,
+            fatigue_recovery: p.fatigue_recovery,
+            boredom_rate: p.boredom_rate,
+            boredom_relief: p.boredom_relief,
+            social_decay: p.social_decay,
+            arousal_full_change: p.arousal_full_change,
+        };
+        life.physiology.update(&input, &d.physiology, &rates);
+        let drives = Drives::of(&life.physiology, &p.bands, ab.flat_drives);
+        let total = drives.total();
+        let improvement = if life.age > 0 {
+            life.previous_total_drive - total
+        } else {
+            ZERO
+        };
+
+        // 5. Credit recent contingencies with the drive improvement.
+        if !frozen && life.age > 0 {
+            let full = p.credit_full_scale.max(Fx::DELTA);
+            let target = (improvement / full).clamp(-ONE, ONE);
+            life.traces.credit(&mut life.memory, &d.traces, target, p.credit_rate);
+        }
+
+        // 6. Place.
+        let mut place = KeySum::default();
+        for (i, ch) in sensors.iter().enumerate() {
+            if ch.place_bins == 0 {
+                continue;
+            }
+            life.slow[i] += (now[i] - life.slow[i]) * d.place_gain;
+            let bins = i32::from(ch.place_bins);
+            let bin = (life.slow[i] * bins).to_num::<i32>().clamp(0, bins - 1);
+            place.add(d.descriptor[i], bin);
+        }
+        let place_key = place.finish();
+        if ab.cleared_spatial {
+            life.spatial.clear();
+        }
+        let mut previous_action = [ZERO; A];
+        for (a, (count, ch)) in previous_action
+            .iter_mut()
+            .zip(life.previous_counts.iter().zip(&cfg.schema.actuators))
+        {
+            *a = normalise(*count, ch.min, ch.max);
+        }
+        let td = TdParams {
+            alpha: p.td_alpha,
+            gamma: p.td_gamma,
+            action_deadband: p.action_deadband,
+        };
+        let na = cfg.schema.actuators.len();
+        let cell = life.spatial.step(place_key, life.age, improvement, &previous_action[..na], &td);
+        let dominant = drives.dominant().map_or(0, |v| v as u32 + 1);
+        let context = keys::mix32(place_key ^ (dominant << 28)) as u16;
+
+        // 7. Act.
+        let fuzz = drives.fuzz(p.noise_floor, p.noise_ceiling);
+        let noise = if ab.no_noise { ZERO } else { fuzz * d.innovation };
+        let rho = p.persistence.clamp(ZERO, ONE);
+        let contingency = life.memory.best_action(context, life.age, &d.decay);
+        let spatial = life.spatial.best_action();
+        let gate = unit(total);
+        let mut out = ActionFrame::zeroed(frame.tick);
+        let mut effort = (ZERO, ZERO);
+        let mut code_signs = [0i8; A];
+        for (i, ch) in cfg.schema.actuators.iter().enumerate() {
+            let before = previous_action[i];
+            let mut a = rho * before + (ONE - rho) * ch.drift + noise * life.rng.gaussian();
+            if let Some((code, _)) = contingency {
+                a += action_code::direction(code, i) * p.contingency_bias;
+            }
+            if let Some((code, _)) = spatial {
+                a += action_code::direction(code, i) * p.spatial_bias * gate;
+            }
+            let wanted = denormalise(a, ch.min, ch.max);
+            let prev = i32::from(life.previous_counts[i]);
+            let limit = i32::from(ch.rate_limit);
+            let count = wanted
+                .clamp(prev - limit, prev + limit)
+                .clamp(i32::from(ch.safe_min), i32::from(ch.safe_max)) as i16;
+            out.counts[i] = count;
+            let issued = normalise(count, ch.min, ch.max);
+            code_signs[i] = action_code::quantise(issued - before, p.delta_deadband);
+            effort.0 += ch.energy_cost * issued.abs();
+            effort.1 += ch.fatigue_cost * issued.abs();
+        }
+
+        // 8. Remember this tick for the next.
+        life.previous[..n].copy_from_slice(&now[..n]);
+        life.previous_counts[..na].copy_from_slice(&out.counts[..na]);
+        life.previous_action_code = action_code::encode(code_signs[..na].iter().copied());
+        life.previous_context = context;
+        life.previous_total_drive = total;
+        life.effort = effort;
+        life.age = life.age.wrapping_add(1);
+        self.last = TickTrace {
+            drives,
+            fuzz,
+            novelty: input.novelty,
+            place_cell: cell,
+            contingency_bias: contingency.is_some(),
+            spatial_bias: spatial.is_some(),
+        };
+        out
+    }
+}
+
+/// The count at the middle of `min..=max`.
+fn centre(min: i16, max: i16) -> i16 {
+    ((i32::from(min) + i32::from(max)) / 2) as i16
+}
+
+/// A count as −1..1 over `min..=max`.
+fn normalise(count: i16, min: i16, max: i16) -> Fx {
+    let span = i32::from(max) - i32::from(min);
+    ratio(2 * i32::from(count) - i32::from(min) - i32::from(max), span).clamp(-ONE, ONE)
+}
+
+/// −1..1 back to a count over `min..=max` (wide arithmetic: spans reach 65535).
+fn denormalise(a: Fx, min: i16, max: i16) -> i32 {
+    let a = a.clamp(-ONE, ONE);
+    let span = i64::from(max) - i64::from(min);
+    let offset = (i64::from(a.to_bits()) * span) >> 16;
+    ((offset + i64::from(min) + i64::from(max)) / 2) as i32
+}

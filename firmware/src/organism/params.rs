@@ -1,0 +1,163 @@
+//! The organism's numeric parameters and ablation switches: data, handed in
+//! at configuration, identical on every backend.
+//!
+//! The defaults are the starting point from an earlier study of this loop in
+//! a simple 2-D world at a 50 ms tick; they are a start, not the answer.
+//! Every time constant counts organism ticks (time alive).
+
+use super::coupling::VARIABLES;
+use crate::fixed_point::Fx;
+use serde::{Deserialize, Serialize};
+
+/// A target band `[lo, hi]`; the drive is the distance outside it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Band {
+    /// Lower edge.
+    pub lo: Fx,
+    /// Upper edge.
+    pub hi: Fx,
+}
+
+impl Band {
+    /// `[lo, hi]` from decimal literals, usable in constants.
+    pub const fn lit(lo: &str, hi: &str) -> Self {
+        Self {
+            lo: Fx::lit(lo),
+            hi: Fx::lit(hi),
+        }
+    }
+}
+
+/// Every tunable number of the loop.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct OrganismParams {
+    /// Target band per physiology variable, in [`super::coupling::Variable`] order.
+    pub bands: [Band; VARIABLES],
+    /// Relaxation time constant per variable toward its level couplings.
+    pub level_tau_ticks: [Fx; VARIABLES],
+    /// Persistence ρ of the AR(1) action baseline.
+    pub persistence: Fx,
+    /// Lower clamp of the fuzz (noise) scale.
+    pub noise_floor: Fx,
+    /// Upper clamp of the fuzz scale.
+    pub noise_ceiling: Fx,
+    /// Safety recovered per tick, as a fraction of the gap to 1.
+    pub safety_recovery: Fx,
+    /// Fatigue recovered per tick, as a fraction of its value.
+    pub fatigue_recovery: Fx,
+    /// Boredom added per tick while sensor change stays below half its mean.
+    pub boredom_rate: Fx,
+    /// Boredom relieved per tick (fraction) otherwise.
+    pub boredom_relief: Fx,
+    /// Time constant of the running mean of sensor change.
+    pub change_mean_tau_ticks: Fx,
+    /// Time constant of arousal toward overall change.
+    pub arousal_tau_ticks: Fx,
+    /// Mean normalised change per channel that counts as full arousal.
+    pub arousal_full_change: Fx,
+    /// Time constant of curiosity toward contingency novelty.
+    pub curiosity_tau_ticks: Fx,
+    /// Social decay per tick when nothing feeds it.
+    pub social_decay: Fx,
+    /// Normalised change below which a channel's delta quantises to 0.
+    pub delta_deadband: Fx,
+    /// Contingency strength learning rate (LEARN).
+    pub learn: Fx,
+    /// Contingency strength decay per tick (DECAY).
+    pub decay: Fx,
+    /// Decay multiplier for contingencies on channels a new body lacks.
+    pub unmatched_decay_factor: u8,
+    /// Rate at which a contingency's drive record follows traced credit.
+    pub credit_rate: Fx,
+    /// Drive improvement per tick that counts as full credit.
+    pub credit_full_scale: Fx,
+    /// Eligibility trace decay λ (0 = one-step credit).
+    pub trace_lambda: Fx,
+    /// Largest contingency bias per tick.
+    pub contingency_bias: Fx,
+    /// Time constant of the slow readings that key place cells.
+    pub place_tau_ticks: Fx,
+    /// TD learning rate α of place values.
+    pub td_alpha: Fx,
+    /// TD discount γ of place values.
+    pub td_gamma: Fx,
+    /// Largest spatial bias per tick, at full total drive.
+    pub spatial_bias: Fx,
+    /// Mean normalised command below which a dwell's action quantises to 0.
+    pub action_deadband: Fx,
+}
+
+impl OrganismParams {
+    /// The starting parameters (see the module doc).
+    pub const DEFAULT: Self = Self {
+        bands: [
+            Band::lit("0.5", "1.0"), // energy: hunger below half
+            Band::lit("0.0", "0.6"), // fatigue
+            Band::lit("0.7", "1.0"), // safety
+            Band::lit("0.1", "0.8"), // arousal
+            Band::lit("0.0", "0.3"), // curiosity
+            Band::lit("0.0", "0.3"), // boredom
+            Band::lit("0.2", "1.0"), // social
+        ],
+        // Energy filtered over ~2 s at 20 Hz; the others over ~1 s.
+        level_tau_ticks: [
+            Fx::lit("40"),
+            Fx::lit("20"),
+            Fx::lit("20"),
+            Fx::lit("20"),
+            Fx::lit("20"),
+            Fx::lit("20"),
+            Fx::lit("20"),
+        ],
+        persistence: Fx::lit("0.97"),
+        noise_floor: Fx::lit("0.03"),
+        noise_ceiling: Fx::lit("0.8"),
+        safety_recovery: Fx::lit("0.01"),
+        fatigue_recovery: Fx::lit("0.002"),
+        boredom_rate: Fx::lit("0.0015"),
+        boredom_relief: Fx::lit("0.01"),
+        change_mean_tau_ticks: Fx::lit("200"),
+        arousal_tau_ticks: Fx::lit("20"),
+        arousal_full_change: Fx::lit("0.05"),
+        curiosity_tau_ticks: Fx::lit("40"),
+        social_decay: Fx::lit("0.0005"),
+        delta_deadband: Fx::lit("0.01"),
+        learn: Fx::lit("0.1"),
+        decay: Fx::lit("0.005"),
+        unmatched_decay_factor: 4,
+        credit_rate: Fx::lit("0.1"),
+        credit_full_scale: Fx::lit("0.01"),
+        trace_lambda: Fx::lit("0.95"),
+        contingency_bias: Fx::lit("0.0015"),
+        place_tau_ticks: Fx::lit("20"),
+        td_alpha: Fx::lit("0.2"),
+        td_gamma: Fx::lit("0.9"),
+        spatial_bias: Fx::lit("0.004"),
+        action_deadband: Fx::lit("0.05"),
+    };
+}
+
+impl Default for OrganismParams {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+/// Ablations are switches, not forks: each removes one mechanism.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Ablations {
+    /// No action noise at all.
+    pub no_noise: bool,
+    /// The contingency memory is read but never written.
+    pub frozen_contingencies: bool,
+    /// Spatial memory is cleared every tick.
+    pub cleared_spatial: bool,
+    /// Every drive reads 0.
+    pub flat_drives: bool,
+    /// Bit i set: sensor channel i reads its mid-range value.
+    pub masked_channels: u32,
+    /// Bit i set: sensor channel i reads uniform noise.
+    pub randomised_channels: u32,
+    /// Couplings into energy are ignored.
+    pub energy_decoupled: bool,
+}
