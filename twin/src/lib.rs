@@ -16,3 +16,4 @@
 
 pub mod battery;
 pub mod flash;
+pub mod motor;
