@@ -21,8 +21,10 @@
 pub mod board;
 pub mod fixed_point;
 pub mod frame;
+pub mod life_state;
 pub mod organism;
 pub mod schema;
+pub mod snapshot;
 
 /// The CRC-32 used for fingerprints, blobs and snapshots (ISO-HDLC, as zlib).
-pub const CRC32: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
+pub static CRC32: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);

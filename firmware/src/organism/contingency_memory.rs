@@ -47,6 +47,9 @@ pub struct Contingency {
     pub credit: i16,
     /// Organism age when last touched.
     pub touched: u32,
+    /// Sensor channels whose change it saw (bit per index); not part of
+    /// behaviour, only used to find channels a new body lacks.
+    pub channels: u32,
     /// Decays faster: it was learnt on channels the current body lacks.
     pub fast_fade: bool,
 }
@@ -146,6 +149,7 @@ impl<const C: usize> ContingencyMemory<C> {
                 strength: 0,
                 credit: 0,
                 touched: 0,
+                channels: 0,
                 fast_fade: false,
             }; C],
         }
@@ -164,9 +168,12 @@ impl<const C: usize> ContingencyMemory<C> {
 
     /// Records one observation of `key` at age `now`: strengthens it, or
     /// stores it over the weakest entry of its set. `frozen` reads only.
+    /// `channels` marks the channels that moved.
+    #[allow(clippy::too_many_arguments)]
     pub fn observe(
         &mut self,
         key: ContingencyKey,
+        channels: u32,
         now: u32,
         learn: Fx,
         decay: &DecayTable,
@@ -201,6 +208,7 @@ impl<const C: usize> ContingencyMemory<C> {
                     strength: (learn.min(u32::from(u16::MAX)) as u16).max(1),
                     credit: 0,
                     touched: now,
+                    channels,
                     fast_fade: false,
                 };
                 Some(i as u16)
@@ -264,6 +272,29 @@ impl<const C: usize> ContingencyMemory<C> {
             *slot = entry;
         }
     }
+
+    /// Stores an entry from a memory of another capacity into its set here,
+    /// over the weakest way if the set is full. Returns the slot used.
+    pub fn reinsert(&mut self, entry: Contingency, now: u32, decay: &DecayTable) -> Option<u16> {
+        if entry.strength == 0 {
+            return None;
+        }
+        let mut victim: Option<(usize, u16)> = None;
+        for i in Self::set(entry.key.context) {
+            let s = self.strength_at(i, now, decay);
+            if victim.is_none_or(|(_, vs)| s < vs) {
+                victim = Some((i, s));
+            }
+        }
+        let (i, _) = victim?;
+        self.slots[i] = entry;
+        Some(i as u16)
+    }
+
+    /// Mutable slots, for remapping channels after a restore.
+    pub fn slots_mut(&mut self) -> &mut [Contingency; C] {
+        &mut self.slots
+    }
 }
 
 #[cfg(test)]
@@ -287,8 +318,8 @@ mod tests {
         let mut m = ContingencyMemory::<64>::new();
         let d = table();
         let k = key(1, 2);
-        assert_eq!(m.observe(k, 0, Fx::from_num(0.1), &d, false).novelty, ONE);
-        let second = m.observe(k, 0, Fx::from_num(0.1), &d, false);
+        assert_eq!(m.observe(k, 0, 0, Fx::from_num(0.1), &d, false).novelty, ONE);
+        let second = m.observe(k, 0, 0, Fx::from_num(0.1), &d, false);
         // Before the second observation s = 0.1, so novelty = 0.9.
         assert!((second.novelty.to_num::<f64>() - 0.9).abs() < 1e-3);
         let s = m.strength_at(usize::from(second.slot.unwrap_or(0)), 0, &d);
@@ -311,13 +342,13 @@ mod tests {
         let d = table();
         let strong = key(0, 0);
         for _ in 0..5 {
-            m.observe(strong, 0, Fx::from_num(0.1), &d, false);
+            m.observe(strong, 0, 0, Fx::from_num(0.1), &d, false);
         }
         for sensor in 1..100 {
-            m.observe(key(0, sensor), 0, Fx::from_num(0.1), &d, false);
+            m.observe(key(0, sensor), 0, 0, Fx::from_num(0.1), &d, false);
         }
         assert!(m.occupied() <= 32);
-        let hit = m.observe(strong, 0, Fx::from_num(0.1), &d, false);
+        let hit = m.observe(strong, 0, 0, Fx::from_num(0.1), &d, false);
         assert!(hit.novelty < ONE, "the strong entry survived");
     }
 
@@ -325,7 +356,7 @@ mod tests {
     fn frozen_memory_reads_but_never_writes() {
         let mut m = ContingencyMemory::<32>::new();
         let d = table();
-        let obs = m.observe(key(1, 1), 0, Fx::from_num(0.1), &d, true);
+        let obs = m.observe(key(1, 1), 0, 0, Fx::from_num(0.1), &d, true);
         assert_eq!(obs.slot, None);
         assert_eq!(m.occupied(), 0);
     }
@@ -336,8 +367,8 @@ mod tests {
         let d = table();
         let good = key(5, 1);
         let bad = key(6, 2);
-        let gs = m.observe(good, 0, Fx::from_num(0.1), &d, false).slot.unwrap_or(0);
-        let bs = m.observe(bad, 0, Fx::from_num(0.1), &d, false).slot.unwrap_or(0);
+        let gs = m.observe(good, 0, 0, Fx::from_num(0.1), &d, false).slot.unwrap_or(0);
+        let bs = m.observe(bad, 0, 0, Fx::from_num(0.1), &d, false).slot.unwrap_or(0);
         m.credit(gs, good, ONE, ONE, Fx::from_num(0.5));
         m.credit(bs, bad, ONE, -ONE, Fx::from_num(0.5));
         assert_eq!(m.best_action(7, 0, &d).map(|b| b.0), Some(5));

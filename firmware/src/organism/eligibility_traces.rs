@@ -96,6 +96,21 @@ impl EligibilityTraces {
         usize::from(self.len)
     }
 
+    /// Oldest first, as stored: the raw ring, its head and length (for
+    /// snapshots).
+    pub fn raw(&self) -> (&[TraceEntry; TRACE_LEN], u8, u8) {
+        (&self.ring, self.head, self.len)
+    }
+
+    /// Rebuilds a ring from [`Self::raw`] parts; out-of-range heads clamp.
+    pub fn from_raw(ring: [TraceEntry; TRACE_LEN], head: u8, len: u8) -> Self {
+        Self {
+            ring,
+            head: head % TRACE_LEN as u8,
+            len: len.min(TRACE_LEN as u8),
+        }
+    }
+
     /// Whether nothing is traced yet.
     pub fn is_empty(&self) -> bool {
         self.len == 0
@@ -116,7 +131,7 @@ mod tests {
             let mut keys = [ContingencyKey::default(); 3];
             for (i, k) in keys.iter_mut().enumerate() {
                 k.sensor = i as u32 + 1;
-                let slot = m.observe(*k, 0, Fx::from_num(0.1), &d, false).slot.unwrap_or(0);
+                let slot = m.observe(*k, 0, 0, Fx::from_num(0.1), &d, false).slot.unwrap_or(0);
                 t.push(TraceEntry { slot, key: *k });
             }
             t.credit(&mut m, &TraceWeights::new(Fx::from_num(lambda)), ONE, ONE);

@@ -307,6 +307,11 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
         &mut self.life
     }
 
+    /// The decay table in force (restoring needs it to reinsert).
+    pub(crate) fn decay(&self) -> &DecayTable {
+        &self.derived.decay
+    }
+
     /// What the last tick computed.
     pub fn last_tick(&self) -> &TickTrace {
         &self.last
@@ -379,10 +384,12 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
 
         // 3. Observe the contingency last tick's action change led to.
         let mut sensor_delta = KeySum::default();
+        let mut moved = 0u32;
         for i in 0..n {
             let q = action_code::quantise(now[i] - life.previous[i], p.delta_deadband);
             if q != 0 {
                 sensor_delta.add(d.descriptor[i], i32::from(q));
+                moved |= 1 << i;
             }
         }
         let observed = ContingencyKey {
@@ -393,7 +400,7 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
         let frozen = ab.frozen_contingencies;
         input.novelty = ONE;
         if life.age > 0 {
-            let obs = life.memory.observe(observed, life.age, p.learn, &d.decay, frozen);
+            let obs = life.memory.observe(observed, moved, life.age, p.learn, &d.decay, frozen);
             input.novelty = obs.novelty;
             if let Some(slot) = obs.slot {
                 life.traces.push(TraceEntry { slot, key: observed });
@@ -526,4 +533,188 @@ fn denormalise(a: Fx, min: i16, max: i16) -> i32 {
     let span = i64::from(max) - i64::from(min);
     let offset = (i64::from(a.to_bits()) * span) >> 16;
     ((offset + i64::from(min) + i64::from(max)) / 2) as i32
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::coupling::{ChargeSource, Transform};
+    use super::*;
+    use crate::schema::{ActuatorChannel, ChannelKind, SensorChannel};
+
+    pub(crate) type Small = Organism<4, 2, 64>;
+
+    fn sensor(kind: u16, min: i16, max: i16, place_bins: u8) -> SensorChannel {
+        SensorChannel {
+            name: ChannelName::new(),
+            kind: ChannelKind(kind),
+            min,
+            max,
+            rate_hz: 20,
+            mount_deg: 0,
+            place_bins,
+        }
+    }
+
+    use crate::schema::ChannelName;
+
+    /// Current, voltage, bump, light: enough to exercise every transform.
+    pub(crate) fn small_config(seed: u64) -> OrganismConfig<4, 2> {
+        let mut c = OrganismConfig::empty();
+        for s in [
+            sensor(1, -2000, 2000, 0),
+            sensor(2, 3000, 4300, 0),
+            sensor(3, 0, 1, 0),
+            sensor(4, 0, 4095, 6),
+        ] {
+            let _ = c.schema.sensors.push(s);
+        }
+        for _ in 0..2 {
+            let _ = c.schema.actuators.push(ActuatorChannel {
+                name: ChannelName::new(),
+                kind: ChannelKind(9),
+                min: -1000,
+                max: 1000,
+                rate_limit: 50,
+                safe_min: -800,
+                safe_max: 800,
+                energy_cost: Fx::lit("0.0002"),
+                fatigue_cost: Fx::lit("0.0001"),
+                drift: Fx::lit("0.12"),
+            });
+        }
+        let energy = Transform::ArcTangentEnergy {
+            current: 0,
+            current_full_scale: 1000,
+            charge: ChargeSource::Channel {
+                channel: 1,
+                empty: 3300,
+                full: 4200,
+            },
+        };
+        let bump = Transform::Onset {
+            channel: 2,
+            threshold: Fx::lit("0.5"),
+        };
+        for row in [
+            Coupling::level(Variable::Energy, energy).scaled(-ONE, ONE),
+            Coupling::impulse(Variable::Safety, bump, Fx::lit("-0.25")),
+        ] {
+            let _ = c.couplings.push(row);
+        }
+        c.seed = seed;
+        c
+    }
+
+    pub(crate) fn frame(t: u32) -> SensorFrame<4> {
+        // A slowly varying, deterministic world.
+        let wave = ((t * 37) % 200) as i16;
+        SensorFrame {
+            tick: t,
+            counts: [300 - wave, 3900 - (t / 10) as i16 % 400, i16::from(t % 97 == 0), 1000 + wave * 10],
+        }
+    }
+
+    pub(crate) fn small(seed: u64) -> Small {
+        let mut o = Small::new();
+        assert_eq!(o.configure(&small_config(seed)), Ok(()));
+        o
+    }
+
+    #[test]
+    fn the_same_seed_gives_the_same_actions_and_another_seed_others() {
+        let (mut a, mut b, mut c) = (small(1), small(1), small(2));
+        let mut differs = false;
+        for t in 0..500 {
+            let (x, y, z) = (a.tick(&frame(t)), b.tick(&frame(t)), c.tick(&frame(t)));
+            assert_eq!(x, y);
+            differs |= x != z;
+        }
+        assert!(differs);
+        assert_eq!(a, b);
+    }
+
+    #[test]
+    fn actions_respect_envelope_and_rate_limit() {
+        let mut o = small(3);
+        let mut prev = [0i16; 2];
+        for t in 0..2000 {
+            let out = o.tick(&frame(t));
+            for (i, count) in out.counts.iter().enumerate() {
+                assert!((-800..=800).contains(count));
+                assert!((i32::from(*count) - i32::from(prev[i])).abs() <= 50);
+            }
+            prev = out.counts;
+        }
+    }
+
+    #[test]
+    fn persistence_and_drift_move_a_differential_drive_forward() {
+        let mut cfg = small_config(4);
+        cfg.ablations.no_noise = true;
+        let mut o = Small::new();
+        o.configure(&cfg).unwrap();
+        let mut last = ActionFrame::zeroed(0);
+        for t in 0..400 {
+            last = o.tick(&frame(t));
+        }
+        // The AR(1) baseline settles on the drift, 0.12 of a ±1000 range;
+        // the biases may shift it by at most bias/(1 − ρ) = 0.05 + 0.13.
+        for c in last.counts {
+            assert!((0..=310).contains(&c) && c > 50, "{:?}", last.counts);
+        }
+    }
+
+    #[test]
+    fn a_bump_onset_costs_safety() {
+        let mut o = small(5);
+        let mut f = frame(1);
+        o.tick(&f);
+        f.counts[2] = 1;
+        f.tick = 1;
+        o.tick(&f);
+        let s = o.life().physiology.get(Variable::Safety);
+        assert!(s < Fx::lit("0.8"), "safety {s}");
+    }
+
+    #[test]
+    fn charging_current_lifts_energy() {
+        let mut o = small(6);
+        let mut f = frame(0);
+        f.counts[1] = 3400; // nearly empty
+        for t in 0..200 {
+            f.tick = t;
+            f.counts[0] = 500;
+            o.tick(&f);
+        }
+        let hungry = o.life().physiology.get(Variable::Energy);
+        for t in 200..400 {
+            f.tick = t;
+            f.counts[0] = -800; // charging
+            o.tick(&f);
+        }
+        let fed = o.life().physiology.get(Variable::Energy);
+        assert!(hungry < Fx::lit("0.5") && fed > Fx::lit("0.9"), "{hungry} → {fed}");
+    }
+
+    #[test]
+    fn ablations_switch_mechanisms_off() {
+        let mut cfg = small_config(7);
+        cfg.ablations.no_noise = true;
+        cfg.ablations.flat_drives = true;
+        cfg.ablations.frozen_contingencies = true;
+        let mut o = Small::new();
+        assert_eq!(o.configure(&cfg), Ok(()));
+        for t in 0..300 {
+            o.tick(&frame(t));
+        }
+        assert_eq!(o.life().memory.occupied(), 0);
+        assert_eq!(o.last_tick().drives.total(), ZERO);
+        let mut twin = Small::new();
+        cfg.seed = 8;
+        assert_eq!(twin.configure(&cfg), Ok(()));
+        for t in 0..300 {
+            twin.tick(&frame(t));
+        }
+        assert_eq!(o.life().previous_counts, twin.life().previous_counts, "no noise: the seed no longer matters");
+    }
 }
