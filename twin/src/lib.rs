@@ -15,5 +15,6 @@
 //! for bit.
 
 pub mod battery;
+pub mod charger;
 pub mod flash;
 pub mod motor;
