@@ -132,9 +132,9 @@ pub enum CutPoint {
     /// cuts the next mutating operation before it touches anything.
     AfterBytes(u64),
     /// Cut during the `op_index`-th mutating operation from now (0 = the
-    /// next one), after `after_bytes` of its bytes. If that operation is
-    /// shorter than `after_bytes`, it completes and the chip loses power
-    /// right after it (before the following operation).
+    /// next one), after `after_bytes` of its bytes. If that operation has
+    /// no more than `after_bytes` bytes, it completes, the chip loses power
+    /// right after it, and the call reports the cut.
     AtOperation {
         /// Index of the mutating operation, counted from arming.
         op_index: u64,
