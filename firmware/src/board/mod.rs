@@ -33,6 +33,7 @@
 
 pub mod adc;
 pub mod bumper;
+pub mod couplings;
 pub mod ina219;
 pub mod kinds;
 pub mod led;
