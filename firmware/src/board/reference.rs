@@ -464,6 +464,38 @@ mod tests {
     }
 
     #[test]
+    fn driver_extremes_land_inside_their_channel_ranges() {
+        use crate::board::tof::{Range, RangeStatus};
+        let b = body();
+        let inside = |reading, value: i32| {
+            let c = channel(&b, reading);
+            (i32::from(c.min)..=i32::from(c.max)).contains(&value)
+        };
+        let lsb = Calibration::for_config(&POWER_MONITOR)
+            .map(|c| i64::from(c.current_lsb_ua))
+            .unwrap_or(0);
+        let ma = |raw: i16| (i64::from(raw) * lsb / 1000) as i32;
+        assert!(inside(Reading::BatteryMilliamps, ma(i16::MIN)));
+        assert!(inside(Reading::BatteryMilliamps, ma(i16::MAX)));
+        let wild = Range {
+            mm: u16::MAX,
+            status: RangeStatus::Valid,
+        };
+        let mm = wild.mm_or(tof::regs::MAX_RANGE_MM);
+        assert!(inside(Reading::RangeMm(0), i32::from(mm)));
+        for level in [0, crate::board::adc::LEVEL_MAX] {
+            assert!(inside(Reading::Light(1), i32::from(level)));
+            assert!(inside(Reading::Sound, i32::from(level)));
+        }
+        for t in [T_MIN, T_MAX] {
+            assert!(inside(Reading::Temperature(0), i32::from(t)));
+            assert!(inside(Reading::McuTemperature, i32::from(t)));
+        }
+        assert!(inside(Reading::Bump(0), 0) && inside(Reading::Bump(0), 1));
+        assert!(inside(Reading::RfPower, -127) && inside(Reading::RfPower, 0));
+    }
+
+    #[test]
     fn ranges_and_photodiodes_are_told_apart_by_mount() {
         let b = body();
         let mounts = [0, 1, 2].map(|n| channel(&b, Reading::RangeMm(n)).mount_deg);

@@ -18,6 +18,27 @@
 //!   in a fresh [`BoardWiring::sensor_frame`];
 //! - routing visits each actuator channel once, in index order; an output is
 //!   wired to at most one actuator channel.
+//!
+//! One tick on the board side, with the reference body:
+//!
+//! ```
+//! use emergent_firmware::board::{Reading, Sample, reference_body};
+//! use emergent_firmware::frame::ActionFrame;
+//!
+//! let body = reference_body::<16, 5>().expect("the reference body fits 16/5");
+//! let frame = body
+//!     .wiring
+//!     .sensor_frame(42, &[Sample::new(Reading::BatteryMillivolts, 3900)]);
+//! assert_eq!(frame.counts[0], 3900);
+//!
+//! let action = ActionFrame {
+//!     counts: [200, 180, 0, 0, 500],
+//!     ..ActionFrame::zeroed(42)
+//! };
+//! let commands = body.wiring.route(&action);
+//! assert_eq!(commands.motors[..2], [200, 180]);
+//! assert_eq!(commands.led, [0, 0, 500]);
+//! ```
 
 use crate::board::ina219::PowerSample;
 use crate::board::mpu6050::ImuSample;
