@@ -21,7 +21,7 @@
 //!   a driver cannot tell a real bus from a virtual one;
 //! - [`kinds`] names the well-known [`ChannelKind`](crate::schema::ChannelKind)
 //!   tags, [`wiring`] maps driver outputs to channel indices, and
-//!   [`reference`](self::reference) describes the reference robot's body.
+//!   [`reference`](mod@reference) describes the reference robot's body.
 //!
 //! Invariants, each defended by the unit tests at the bottom of its file:
 //! - no driver panics on any bus data: every byte pattern decodes to a value
