@@ -446,6 +446,10 @@ fn apply<const S: usize, const A: usize, const C: usize>(
         });
     }
     let same_body = header.fingerprint == organism.config().schema.fingerprint();
+    let current = &organism.config().schema;
+    if same_body && (ns != current.sensors.len() || na != current.actuators.len()) {
+        return Err(DecodeError::Malformed { offset });
+    }
 
     // Match saved channels to current ones by descriptor.
     let mut map: [Option<u8>; S] = [None; S];
@@ -553,6 +557,10 @@ fn apply<const S: usize, const A: usize, const C: usize>(
         if write {
             organism.life_mut().spatial.transitions[i / TRANSITION_WAYS][i % TRANSITION_WAYS] = t;
         }
+    }
+    if w.offset() != header.body_len {
+        // Bytes after the last record: not a blob this build wrote.
+        return Err(DecodeError::Malformed { offset: w.offset() });
     }
     Ok(RestoreReport {
         header: *header,

@@ -1,0 +1,131 @@
+//! Invariant: the core has no privileged channel semantics.
+//! - Permuting sensor channels together with the schema and couplings gives
+//!   the same actions for the same seed (actuators are not permuted, so the
+//!   "permuted accordingly" actions are the same actions).
+//! - Renaming channels changes nothing.
+//! - The core's source names no channel.
+
+use emergent_firmware::frame::SensorFrame;
+use emergent_firmware::organism::Organism;
+use emergent_firmware::organism::coupling::{ChargeSource, Transform};
+use emergent_firmware::schema::ChannelName;
+use emergent_properties::{A, S, any_frames, config, frames, plausible_frame};
+use proptest::prelude::*;
+
+fn permute_index(c: &mut u8, perm: &[usize]) {
+    *c = perm[usize::from(*c)] as u8;
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+
+    #[test]
+    fn permuting_channels_with_their_schema_gives_the_same_actions(
+        perm in Just((0..S).collect::<Vec<_>>()).prop_shuffle(),
+        raw in any_frames(120),
+        plausible in 0u32..300,
+        seed in any::<u64>(),
+    ) {
+        let base = config(seed);
+        // perm[old] = new position of channel `old`.
+        let mut permuted = base.clone();
+        for (old, ch) in base.schema.sensors.iter().enumerate() {
+            permuted.schema.sensors[perm[old]] = ch.clone();
+        }
+        for c in permuted.couplings.iter_mut() {
+            match &mut c.transform {
+                Transform::Linear { channel }
+                | Transform::Onset { channel, .. }
+                | Transform::Pain { channel, .. } => permute_index(channel, &perm),
+                Transform::ArcTangentEnergy { current, charge, .. } => {
+                    permute_index(current, &perm);
+                    if let ChargeSource::Channel { channel, .. } = charge {
+                        permute_index(channel, &perm);
+                    }
+                }
+            }
+        }
+        let mut a = Organism::<S, A, 256>::new();
+        let mut b = Organism::<S, A, 256>::new();
+        prop_assert!(a.configure(&base).is_ok());
+        prop_assert!(b.configure(&permuted).is_ok());
+        // A plausible prefix (so the loop really learns) then anything.
+        let stream: Vec<SensorFrame<S>> = (0..plausible)
+            .map(|t| plausible_frame(&base, t))
+            .chain(frames(&raw))
+            .collect();
+        for f in &stream {
+            let mut g = *f;
+            for old in 0..S {
+                g.counts[perm[old]] = f.counts[old];
+            }
+            prop_assert_eq!(a.tick(f), b.tick(&g));
+        }
+        prop_assert_eq!(a.life().memory.occupied(), b.life().memory.occupied());
+    }
+
+    #[test]
+    fn renaming_channels_changes_nothing(raw in any_frames(200), seed in any::<u64>(), tag in "[a-z]{1,16}") {
+        let base = config(seed);
+        let mut renamed = base.clone();
+        for ch in renamed.schema.sensors.iter_mut() {
+            ch.name = ChannelName::try_from(tag.as_str()).unwrap_or_default();
+        }
+        for ch in renamed.schema.actuators.iter_mut() {
+            ch.name.clear();
+        }
+        prop_assert_eq!(base.schema.fingerprint(), renamed.schema.fingerprint());
+        let mut a = Organism::<S, A, 256>::new();
+        let mut b = Organism::<S, A, 256>::new();
+        prop_assert!(a.configure(&base).is_ok());
+        prop_assert!(b.configure(&renamed).is_ok());
+        for f in frames(&raw) {
+            prop_assert_eq!(a.tick(&f), b.tick(&f));
+        }
+    }
+}
+
+/// Words that would mean the core knows what a channel is.
+const CHANNEL_WORDS: &[&str] = &[
+    "battery", "volt", "dock", "charger", "bump", "light", "lamp", "rssi", "motor", "wheel",
+    "led", "photodiode", "distance", "tof", "imu", "gyro", "accel", "ina219", "mpu", "microphone",
+];
+
+#[test]
+fn the_core_source_names_no_channel() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../firmware/src");
+    let mut files = vec![
+        root.join("life_state.rs"),
+        root.join("snapshot.rs"),
+        root.join("schema.rs"),
+        root.join("frame.rs"),
+        root.join("fixed_point.rs"),
+    ];
+    for entry in std::fs::read_dir(root.join("organism")).expect("organism sources") {
+        files.push(entry.expect("dir entry").path());
+    }
+    let mut offences = Vec::new();
+    for file in &files {
+        let text = std::fs::read_to_string(file).expect("readable source");
+        // Only the shipped code: stop at the unit tests, skip comments.
+        let code = text.split("#[cfg(test)]").next().unwrap_or("");
+        for (n, line) in code.lines().enumerate() {
+            let line = line.trim_start();
+            if line.starts_with("//") {
+                continue;
+            }
+            let lower = line.to_lowercase();
+            for word in CHANNEL_WORDS {
+                // Whole identifiers only: `range` in `out_of_range` is fine.
+                let named = lower
+                    .split(|c: char| !c.is_ascii_alphanumeric())
+                    .any(|token| token == *word);
+                if named {
+                    offences.push(format!("{}:{}: {word}: {line}", file.display(), n + 1));
+                }
+            }
+        }
+    }
+    assert!(files.len() > 10, "the scan found the core's files");
+    assert!(offences.is_empty(), "the core names channels:\n{}", offences.join("\n"));
+}
