@@ -18,3 +18,4 @@ pub mod battery;
 pub mod charger;
 pub mod flash;
 pub mod motor;
+pub mod world;

@@ -1,0 +1,265 @@
+//! The robot body in rapier: a round chassis, two driven wheels on revolute
+//! joints, a low-friction caster ball, the front bumper switch and the geometry of
+//! the nose pads.
+//!
+//! What it does: builds the bodies from [`RobotConfig`], applies wheel torques
+//! (with the equal and opposite reaction on the chassis), measures wheel speeds
+//! relative to the chassis, sums contact forces on the bumper arc, teleports.
+//!
+//! What it must not know: the motor's electrical model (it receives torques), the
+//! dock (pin forces arrive as external forces), sensors.
+//!
+//! Invariants: the robot frame is x forward, y left, z up; wheel angular velocity
+//! is positive when the wheel drives the robot forward; user forces are cleared
+//! and re-applied every substep, so nothing leaks from one substep into the next.
+
+use rapier3d::prelude::*;
+
+use super::config::{PlanarPose, RobotConfig};
+
+/// Collision group of everything fixed: floor, walls, obstacles, dock.
+pub const GROUP_STATIC: Group = Group::GROUP_1;
+/// Collision group of the chassis shell and caster.
+pub const GROUP_CHASSIS: Group = Group::GROUP_2;
+/// Collision group of the wheels.
+pub const GROUP_WHEEL: Group = Group::GROUP_3;
+
+/// Handles and fixed geometry of the robot.
+#[derive(Debug, Clone)]
+pub struct RobotBody {
+    /// The chassis rigid body.
+    pub chassis: RigidBodyHandle,
+    /// Left, right wheel bodies.
+    pub wheels: [RigidBodyHandle; 2],
+    /// The chassis shell collider (the bumper and pads are arcs of it).
+    pub shell: ColliderHandle,
+    /// Chassis radius, metres.
+    pub radius_m: f32,
+    /// Height of the chassis body origin above the floor when level, metres.
+    pub body_height_m: f32,
+    /// Wheel radius, metres.
+    pub wheel_radius_m: f32,
+    wheel_anchor: [Vector; 2],
+    bumper_cos_half_arc: f32,
+}
+
+/// Chassis local → world for a planar pose at body height `z_m`.
+pub fn planar_to_pose(p: &PlanarPose, z_m: f32) -> Pose {
+    Pose::from_parts(
+        Vector::new(p.x_m, p.y_m, z_m),
+        Rotation::from_rotation_z(p.yaw_deg.to_radians()),
+    )
+}
+
+/// A cylinder's axis is its local y in parry; ours stand on the floor along z.
+pub fn upright() -> Rotation {
+    Rotation::from_rotation_x(core::f32::consts::FRAC_PI_2)
+}
+
+impl RobotBody {
+    /// Builds the robot at its start pose.
+    pub fn build(cfg: &RobotConfig, world: &mut PhysicsWorld) -> Self {
+        let radius = cfg.chassis_radius_m;
+        let half_h = 0.5 * cfg.chassis_height_m;
+        // The chassis body origin sits at the shell's centre.
+        let body_z = cfg.ground_clearance_m + half_h;
+        let pose = planar_to_pose(&cfg.start, body_z);
+
+        let chassis_mass = cfg.mass_kg - 2.0 * cfg.wheel_mass_kg;
+        // Solid cylinder inertia: the battery and board fill the shell roughly evenly.
+        let i_z = 0.5 * chassis_mass * radius * radius;
+        let i_xy = chassis_mass * (3.0 * radius * radius + cfg.chassis_height_m * cfg.chassis_height_m) / 12.0;
+        let mass_props = MassProperties::new(
+            Vector::new(cfg.com_offset_x_m, 0.0, -0.3 * half_h),
+            chassis_mass,
+            Vector::new(i_xy, i_xy, i_z),
+        );
+        let chassis = world.insert_body(
+            RigidBodyBuilder::dynamic()
+                .pose(pose)
+                .additional_mass_properties(mass_props)
+                .can_sleep(false)
+                .ccd_enabled(false),
+        );
+        let chassis_groups = InteractionGroups::new(GROUP_CHASSIS, GROUP_STATIC, InteractionTestMode::And);
+        let shell = world.insert_collider(
+            ColliderBuilder::cylinder(half_h, radius)
+                .rotation(upright().to_scaled_axis())
+                .density(0.0)
+                .friction(cfg.shell_friction)
+                .friction_combine_rule(CoefficientCombineRule::Min)
+                .restitution(0.0)
+                .collision_groups(chassis_groups),
+            Some(chassis),
+        );
+        // The caster ball hangs from the chassis floor and just touches the ground.
+        let caster_z = cfg.caster_radius_m - body_z;
+        world.insert_collider(
+            ColliderBuilder::ball(cfg.caster_radius_m)
+                .translation(Vector::new(cfg.caster_offset_x_m, 0.0, caster_z))
+                .density(0.0)
+                .friction(cfg.caster_friction)
+                .friction_combine_rule(CoefficientCombineRule::Min)
+                .collision_groups(chassis_groups),
+            Some(chassis),
+        );
+
+        let wheel_z = cfg.wheel_radius_m - body_z;
+        let half_track = 0.5 * cfg.wheel_track_m;
+        let wheel_anchor = [
+            Vector::new(cfg.axle_offset_x_m, half_track, wheel_z),
+            Vector::new(cfg.axle_offset_x_m, -half_track, wheel_z),
+        ];
+        let wheel_groups = InteractionGroups::new(GROUP_WHEEL, GROUP_STATIC, InteractionTestMode::And);
+        let wheel_i = 0.5 * cfg.wheel_mass_kg * cfg.wheel_radius_m * cfg.wheel_radius_m;
+        let mut wheels = [chassis; 2];
+        for (slot, anchor) in wheels.iter_mut().zip(wheel_anchor) {
+            let wheel_pose = pose * Pose::from_translation(anchor);
+            let wheel = world.insert_body(
+                RigidBodyBuilder::dynamic()
+                    .pose(wheel_pose)
+                    .can_sleep(false)
+                    .additional_mass_properties(MassProperties::new(
+                        Vector::ZERO,
+                        cfg.wheel_mass_kg,
+                        Vector::new(wheel_i, wheel_i, wheel_i),
+                    )),
+            );
+            // A ball tyre: a single, smooth contact point on floor and ramp, which a
+            // cylinder's rim would turn into edge chatter.
+            world.insert_collider(
+                ColliderBuilder::ball(cfg.wheel_radius_m)
+                    .density(0.0)
+                    .friction(cfg.wheel_friction)
+                    .friction_combine_rule(CoefficientCombineRule::Max)
+                    .collision_groups(wheel_groups),
+                Some(wheel),
+            );
+            // The gearbox's dry friction at the wheel, as a joint motor driving to
+            // zero relative speed with a bounded torque: Coulomb friction that also
+            // holds a parked robot against the dock's pin springs.
+            let joint = RevoluteJointBuilder::new(Vector::Y)
+                .local_anchor1(anchor)
+                .local_anchor2(Vector::ZERO)
+                .contacts_enabled(false)
+                .motor_model(MotorModel::ForceBased)
+                .motor_velocity(0.0, 10.0)
+                .motor_max_force(cfg.gearbox_friction_nm);
+            world.insert_impulse_joint(chassis, wheel, joint);
+            *slot = wheel;
+        }
+
+        Self {
+            chassis,
+            wheels,
+            shell,
+            radius_m: radius,
+            body_height_m: body_z,
+            wheel_radius_m: cfg.wheel_radius_m,
+            wheel_anchor,
+            bumper_cos_half_arc: cfg.bumper.half_arc_deg.to_radians().cos(),
+        }
+    }
+
+    /// Chassis pose.
+    pub fn pose(&self, bodies: &RigidBodySet) -> Pose {
+        bodies.get(self.chassis).map_or(Pose::IDENTITY, |b| *b.position())
+    }
+
+    /// Planar pose of the chassis (x, y, yaw).
+    pub fn planar(&self, bodies: &RigidBodySet) -> PlanarPose {
+        let p = self.pose(bodies);
+        let fwd = p.rotation * Vector::X;
+        PlanarPose::new(p.translation.x, p.translation.y, fwd.y.atan2(fwd.x).to_degrees())
+    }
+
+    /// Wheel angular velocities relative to the chassis, rad/s, positive forward.
+    pub fn wheel_speeds_rad_s(&self, bodies: &RigidBodySet) -> [f32; 2] {
+        let Some(c) = bodies.get(self.chassis) else {
+            return [0.0; 2];
+        };
+        let axis = c.rotation() * Vector::Y;
+        let wc = c.angvel();
+        self.wheels.map(|w| bodies.get(w).map_or(0.0, |b| (b.angvel() - wc).dot(axis)))
+    }
+
+    /// Clears last substep's user forces on all robot bodies.
+    pub fn clear_forces(&self, bodies: &mut RigidBodySet) {
+        for h in [self.chassis, self.wheels[0], self.wheels[1]] {
+            if let Some(b) = bodies.get_mut(h) {
+                b.reset_forces(false);
+                b.reset_torques(false);
+            }
+        }
+    }
+
+    /// Applies motor torques at the wheels; the gearbox housing pushes back on the chassis.
+    pub fn apply_wheel_torques(&self, bodies: &mut RigidBodySet, torque_nm: [f32; 2]) {
+        let axis = bodies.get(self.chassis).map_or(Vector::Y, |c| c.rotation() * Vector::Y);
+        let mut reaction = Vector::ZERO;
+        for (w, t) in self.wheels.iter().zip(torque_nm) {
+            if let Some(b) = bodies.get_mut(*w) {
+                b.add_torque(axis * t, true);
+                reaction -= axis * t;
+            }
+        }
+        if let Some(c) = bodies.get_mut(self.chassis) {
+            c.add_torque(reaction, true);
+        }
+    }
+
+    /// Adds an external force on the chassis at a world point (pins, soft stop).
+    pub fn add_chassis_force(&self, bodies: &mut RigidBodySet, force: Vector, point: Vector) {
+        if let Some(c) = bodies.get_mut(self.chassis) {
+            c.add_force_at_point(force, point, true);
+        }
+    }
+
+    /// Puts the robot, at rest, at a planar pose on the floor.
+    pub fn teleport(&self, bodies: &mut RigidBodySet, p: &PlanarPose) {
+        let pose = planar_to_pose(p, self.body_height_m);
+        if let Some(c) = bodies.get_mut(self.chassis) {
+            c.set_position(pose, true);
+            c.set_linvel(Vector::ZERO, true);
+            c.set_angvel(Vector::ZERO, true);
+        }
+        for (w, anchor) in self.wheels.iter().zip(self.wheel_anchor) {
+            if let Some(b) = bodies.get_mut(*w) {
+                b.set_position(pose * Pose::from_translation(anchor), true);
+                b.set_linvel(Vector::ZERO, true);
+                b.set_angvel(Vector::ZERO, true);
+            }
+        }
+    }
+
+    /// Whether a world point on the shell lies within the bumper's front arc.
+    pub fn on_bumper_arc(&self, chassis_pose: &Pose, world_point: Vector) -> bool {
+        let local = chassis_pose.inverse_transform_point(world_point);
+        let planar = Vector::new(local.x, local.y, 0.0);
+        let len = planar.length();
+        len > 1.0e-6 && planar.x / len >= self.bumper_cos_half_arc
+    }
+
+    /// Sum of contact force magnitudes from rapier contacts on the bumper arc in
+    /// the last substep, newtons. Analytic dock forces are added by the caller.
+    pub fn bumper_contact_force_n(&self, world: &PhysicsWorld, dt_s: f32) -> f32 {
+        let chassis_pose = self.pose(&world.bodies);
+        let mut impulse = 0.0;
+        for pair in world.contact_pairs_with(self.shell) {
+            let shell_is_first = pair.collider1 == self.shell;
+            for m in pair.solver_manifolds() {
+                for c in &m.points {
+                    let local = if shell_is_first { c.local_p1 } else { c.local_p2 };
+                    let Some(shell) = world.colliders.get(self.shell) else {
+                        continue;
+                    };
+                    let p = shell.position().transform_point(local);
+                    if self.on_bumper_arc(&chassis_pose, p) {
+                        impulse += c.data.impulse.abs();
+                    }
+                }
+            }
+        }
+        impulse / dt_s
+    }
+}
