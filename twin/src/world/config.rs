@@ -415,7 +415,7 @@ pub struct BumperConfig {
 impl Default for BumperConfig {
     fn default() -> Self {
         Self {
-            threshold_n: 1.5,
+            threshold_n: 2.0,
             half_arc_deg: 80.0,
         }
     }

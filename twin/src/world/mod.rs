@@ -342,7 +342,13 @@ impl World {
                 reason: "pose must be finite",
             });
         }
-        self.robot.teleport(&mut self.physics.bodies, &pose);
+        // Land on whatever surface is there (room floor, dock ramp, pocket floor):
+        // a body placed inside the raised pocket floor would be violently ejected.
+        let probe_z = 0.05;
+        let ray = Ray::new(Vector::new(pose.x_m, pose.y_m, probe_z), -Vector::Z);
+        let filter = QueryFilter::default().groups(InteractionGroups::new(Group::ALL, robot::GROUP_STATIC, InteractionTestMode::And));
+        let floor_z = self.physics.cast_ray(&ray, 0.1, true, filter).map_or(0.0, |(_, toi)| probe_z - toi);
+        self.robot.teleport(&mut self.physics.bodies, &pose, floor_z);
         Ok(())
     }
 

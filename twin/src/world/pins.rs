@@ -116,13 +116,15 @@ impl DockSprings {
     }
 
     /// Measures pin and stop compression against the chassis, applies their forces
-    /// to it, and returns the total force they put on the bumper arc, newtons.
+    /// to it, and returns the force with which they push the bumper back, newtons.
     pub fn apply(&mut self, dock: &DockGeometry, robot: &RobotBody, world: &mut PhysicsWorld, dt_s: f32) -> f32 {
         let chassis_pose = robot.pose(&world.bodies);
         let Some(shell) = world.colliders.get(robot.shell) else {
             return 0.0;
         };
-        let shell_pose = *shell.position();
+        // From the body, not the collider: a collider's cached pose is only
+        // refreshed inside the physics step, so it is stale right after a teleport.
+        let shell_pose = shell.position_wrt_parent().map_or(*shell.position(), |rel| chassis_pose * *rel);
         let shape = shell.shared_shape().clone();
         let mut bumper_n = 0.0;
         let mut forces: [(Vector, Vector); 3] = [(Vector::ZERO, Vector::ZERO); 3];
@@ -141,9 +143,7 @@ impl DockSprings {
                     forces[i] = (axis * force, point);
                     let pad = self.pad_at(&chassis_pose, robot.body_height_m, point);
                     let electrical = pad.is_some() && compression >= self.pin_cfg.min_contact_compression_m;
-                    if robot.on_bumper_arc(&chassis_pose, point) {
-                        bumper_n += force;
-                    }
+                    bumper_n += robot.bumper_share_n(&chassis_pose, axis * force, point);
                     PinState {
                         compression_m: compression,
                         force_n: force,
@@ -174,9 +174,7 @@ impl DockSprings {
             forces[2] = (dock.frame.axis * force, point);
             self.stop_compression_m = depth;
             self.stop_force_n = force;
-            if robot.on_bumper_arc(&chassis_pose, point) {
-                bumper_n += force;
-            }
+            bumper_n += robot.bumper_share_n(&chassis_pose, dock.frame.axis * force, point);
         } else {
             self.stop_compression_m = 0.0;
             self.stop_force_n = 0.0;

@@ -215,9 +215,9 @@ impl RobotBody {
         }
     }
 
-    /// Puts the robot, at rest, at a planar pose on the floor.
-    pub fn teleport(&self, bodies: &mut RigidBodySet, p: &PlanarPose) {
-        let pose = planar_to_pose(p, self.body_height_m);
+    /// Puts the robot, at rest, at a planar pose on a surface at `floor_z_m`.
+    pub fn teleport(&self, bodies: &mut RigidBodySet, p: &PlanarPose, floor_z_m: f32) {
+        let pose = planar_to_pose(p, floor_z_m + self.body_height_m);
         if let Some(c) = bodies.get_mut(self.chassis) {
             c.set_position(pose, true);
             c.set_linvel(Vector::ZERO, true);
@@ -232,6 +232,15 @@ impl RobotBody {
         }
     }
 
+    /// The part of an external force at `point` that pushes the bumper back, newtons.
+    pub fn bumper_share_n(&self, chassis_pose: &Pose, force: Vector, point: Vector) -> f32 {
+        if self.on_bumper_arc(chassis_pose, point) {
+            (-force.dot(chassis_pose.rotation * Vector::X)).max(0.0)
+        } else {
+            0.0
+        }
+    }
+
     /// Whether a world point on the shell lies within the bumper's front arc.
     pub fn on_bumper_arc(&self, chassis_pose: &Pose, world_point: Vector) -> bool {
         let local = chassis_pose.inverse_transform_point(world_point);
@@ -240,14 +249,19 @@ impl RobotBody {
         len > 1.0e-6 && planar.x / len >= self.bumper_cos_half_arc
     }
 
-    /// Sum of contact force magnitudes from rapier contacts on the bumper arc in
-    /// the last substep, newtons. Analytic dock forces are added by the caller.
+    /// Force pushing the bumper shell back along the robot's axis (the switch's
+    /// travel) from rapier contacts on the front arc in the last substep, newtons.
+    /// Contact forces are repulsive, so each contributes its normal impulse times
+    /// the normal's share along the axis. Analytic dock forces are added by the
+    /// caller through [`Self::bumper_share_n`].
     pub fn bumper_contact_force_n(&self, world: &PhysicsWorld, dt_s: f32) -> f32 {
         let chassis_pose = self.pose(&world.bodies);
+        let fwd = chassis_pose.rotation * Vector::X;
         let mut impulse = 0.0;
         for pair in world.contact_pairs_with(self.shell) {
             let shell_is_first = pair.collider1 == self.shell;
             for m in pair.solver_manifolds() {
+                let along = m.data.normal.dot(fwd).abs();
                 for c in &m.points {
                     let local = if shell_is_first { c.local_p1 } else { c.local_p2 };
                     let Some(shell) = world.colliders.get(self.shell) else {
@@ -255,7 +269,7 @@ impl RobotBody {
                     };
                     let p = shell.position().transform_point(local);
                     if self.on_bumper_arc(&chassis_pose, p) {
-                        impulse += c.data.impulse.abs();
+                        impulse += c.data.impulse.abs() * along;
                     }
                 }
             }

@@ -1,0 +1,233 @@
+//! Dock mechanics and electrical contact, driven by a scripted test driver.
+
+mod common;
+
+use common::{SUBSTEPS_PER_TICK, approach_pose, drive, drive_straight, world};
+use emergent_twin::world::{PlanarPose, StationPhase, WorldConfig};
+
+/// Pose of a robot facing straight into the dock with its centre at `x_m` along
+/// the dock axis (0 = fully docked), `y_m` across it.
+fn on_axis(cfg: &WorldConfig, x_m: f32, y_m: f32) -> PlanarPose {
+    let d = &cfg.dock.pose;
+    let yaw = d.yaw_deg.to_radians();
+    PlanarPose::new(
+        d.x_m + x_m * yaw.cos() - y_m * yaw.sin(),
+        d.y_m + x_m * yaw.sin() + y_m * yaw.cos(),
+        d.yaw_deg + 180.0,
+    )
+}
+
+#[test]
+fn a_robot_driven_into_the_mouth_off_axis_and_off_centre_ends_on_both_pins() {
+    // Law: a wall's normal force on a round chassis acts through its centre; with
+    // the wheel axle behind the centre it yaws the robot to follow the wall, so
+    // the funnel turns any heading within ±20° into the throat, and the V-back's
+    // two normals balance only on the dock axis, centring the body onto the pins.
+    let mut failures = Vec::new();
+    for offset_m in [-0.12f32, -0.06, 0.0, 0.06, 0.12] {
+        for angle_deg in [-20.0f32, 0.0, 20.0] {
+            let cfg = WorldConfig::default();
+            let start = approach_pose(&cfg, offset_m, angle_deg, 0.3);
+            let mut w = world(cfg, 7);
+            if let Err(e) = w.teleport_robot(start) {
+                panic!("{e}");
+            }
+            w.step(SUBSTEPS_PER_TICK * 3);
+            let t = drive_straight(&mut w, 0.2, 8.0, 1.0);
+            let ok = t.circuit_closed && t.pins.iter().all(|p| p.electrical);
+            if !ok {
+                failures.push(format!(
+                    "offset {offset_m} m, angle {angle_deg}°: at {:?} yaw {:.1}°, pins {:?}",
+                    t.dock_frame_position_m, t.dock_relative_yaw_deg, t.pins
+                ));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "did not dock:\n{}", failures.join("\n"));
+}
+
+#[test]
+fn a_docked_robot_stays_on_the_pins_when_its_motors_stop() {
+    // Law: static equilibrium: the pins' and soft stop's spring forces are below
+    // what the gearbox's dry friction holds at the wheels, so a parked robot does
+    // not roll back off the contacts.
+    let cfg = WorldConfig::default();
+    let start = approach_pose(&cfg, 0.05, 10.0, 0.3);
+    let mut w = world(cfg, 3);
+    if let Err(e) = w.teleport_robot(start) {
+        panic!("{e}");
+    }
+    drive_straight(&mut w, 0.2, 6.0, 1.0);
+    drive(&mut w, 0.0, 0.0);
+    w.step(240 * 3);
+    let t = w.ground_truth();
+    assert!(t.circuit_closed, "lost contact at rest: {:?}", t.pins);
+}
+
+#[test]
+fn pins_touch_only_with_compression_and_conduct_only_beyond_the_minimum() {
+    // Law: a pogo pin is a spring along its stroke: contact exists only where the
+    // shell has pushed the tip back (compression > 0), the force is
+    // preload + k·compression, and the contact is electrical only from the
+    // minimum compression on.
+    let cfg = WorldConfig::default();
+    let pin = cfg.dock.pins.clone();
+    let mut w = world(cfg.clone(), 1);
+    let mut saw_touch = false;
+    let mut saw_electrical = false;
+    let mut saw_free = false;
+    // Sweep the robot from 8 mm out to fully docked, one substep at each place.
+    for i in 0..=40 {
+        let x = 0.008 - 0.0002 * i as f32;
+        if let Err(e) = w.teleport_robot(on_axis(&cfg, x, 0.0)) {
+            panic!("{e}");
+        }
+        w.step(1);
+        let t = w.ground_truth();
+        for p in &t.pins {
+            assert_eq!(p.touching, p.compression_m > 0.0, "touching without compression at x={x}: {p:?}");
+            if p.electrical {
+                assert!(p.compression_m >= pin.min_contact_compression_m, "electrical below minimum: {p:?}");
+                assert!(p.resistance_ohm.is_finite() && p.resistance_ohm > 0.0);
+            }
+            if p.touching {
+                let elastic = pin.preload_n + pin.stiffness_n_per_m * p.compression_m;
+                assert!(p.force_n >= 0.0);
+                assert!((p.force_n - elastic).abs() < 0.05 + pin.damping_n_s_per_m * 0.3, "force {p:?} vs {elastic}");
+            } else {
+                assert_eq!(p.force_n, 0.0);
+                assert!(!p.electrical);
+            }
+            saw_touch |= p.touching;
+            saw_electrical |= p.electrical;
+            saw_free |= !p.touching;
+        }
+        if !t.circuit_closed {
+            assert_eq!(t.charge_current_a, 0.0, "charging current without contact at x={x}");
+        }
+    }
+    assert!(saw_touch && saw_electrical && saw_free);
+}
+
+#[test]
+fn contact_resistance_falls_as_the_pins_compress() {
+    // Law: a harder-pressed contact has a larger real contact area, so its
+    // resistance R = R_min + (R_max − R_min)·c_min/c falls with compression c.
+    let cfg = WorldConfig::default();
+    let mut w = world(cfg.clone(), 1);
+    let mut last: Option<(f32, f32)> = None;
+    for x in [0.0012f32, 0.0008, 0.0004, 0.0] {
+        if let Err(e) = w.teleport_robot(on_axis(&cfg, x, 0.0)) {
+            panic!("{e}");
+        }
+        w.step(1);
+        let t = w.ground_truth();
+        let p = t.pins[0];
+        assert!(p.electrical, "not electrical at x={x}: {p:?}");
+        if let Some((c, r)) = last {
+            assert!(p.compression_m > c, "compression should grow as the robot moves in");
+            assert!(p.resistance_ohm < r, "resistance should fall: {} then {}", r, p.resistance_ohm);
+        }
+        last = Some((p.compression_m, p.resistance_ohm));
+    }
+}
+
+#[test]
+fn charging_current_flows_only_while_the_pins_make_contact() {
+    // Law: the charger's current closes through the pins: with the circuit open
+    // no current flows whatever the station does; with it closed the station
+    // detects the cell and drives a positive current into it.
+    let cfg = WorldConfig::default();
+    let far = PlanarPose::new(0.8, 0.0, 0.0);
+    let mut w = world(cfg.clone(), 5);
+    if let Err(e) = w.teleport_robot(far) {
+        panic!("{e}");
+    }
+    for _ in 0..60 {
+        w.step(SUBSTEPS_PER_TICK);
+        let t = w.ground_truth();
+        assert!(!t.circuit_closed);
+        assert_eq!(t.charge_current_a, 0.0);
+    }
+    if let Err(e) = w.teleport_robot(approach_pose(&cfg, 0.0, 0.0, 0.2)) {
+        panic!("{e}");
+    }
+    drive_straight(&mut w, 0.2, 5.0, 1.0);
+    // Stop pushing: stalled motors would draw more than the charger gives.
+    drive(&mut w, 0.0, 0.0);
+    w.step(SUBSTEPS_PER_TICK * 3);
+    let t = w.ground_truth();
+    assert!(t.circuit_closed, "did not dock: {:?}", t.pins);
+    assert_eq!(t.station, StationPhase::Charging);
+    assert!(t.charge_current_a > 0.1, "charge current {}", t.charge_current_a);
+    assert!(t.battery_current_a < 0.0, "the cell should be charging: {}", t.battery_current_a);
+
+    // Pulled off the dock: contact opens and the current stops at once.
+    if let Err(e) = w.teleport_robot(far) {
+        panic!("{e}");
+    }
+    drive(&mut w, 0.0, 0.0);
+    w.step(1);
+    let t = w.ground_truth();
+    assert!(!t.circuit_closed);
+    assert_eq!(t.charge_current_a, 0.0);
+}
+
+#[test]
+fn cutting_station_power_stops_charging_and_blocking_the_dock_prevents_contact() {
+    // Law: no mains, no source: the pins may touch but carry no current; a box
+    // across the pocket entrance stops the robot before its nose reaches the pins.
+    let cfg = WorldConfig::default();
+    let mut w = world(cfg.clone(), 9);
+    if let Err(e) = w.teleport_robot(approach_pose(&cfg, 0.0, 0.0, 0.2)) {
+        panic!("{e}");
+    }
+    let t = drive_straight(&mut w, 0.2, 5.0, 1.0);
+    assert!(t.charge_current_a > 0.1);
+    w.set_station_power(false);
+    w.step(SUBSTEPS_PER_TICK * 3);
+    let t = w.ground_truth();
+    assert!(t.circuit_closed);
+    assert_eq!(t.station, StationPhase::Unpowered);
+    assert_eq!(t.charge_current_a, 0.0);
+
+    let mut w = world(cfg.clone(), 9);
+    w.block_dock(true);
+    if let Err(e) = w.teleport_robot(approach_pose(&cfg, 0.0, 0.0, 0.2)) {
+        panic!("{e}");
+    }
+    let t = drive_straight(&mut w, 0.2, 5.0, 1.0);
+    assert!(t.pins.iter().all(|p| !p.touching), "blocked dock still touched: {:?}", t.pins);
+}
+
+#[test]
+fn a_gentle_push_into_the_dock_is_not_a_bump_but_driving_into_a_wall_is() {
+    // Law: the bumper is a switch closing above a force threshold; resting on the
+    // pins and soft stop loads the nose below it, while a stalled full-duty push
+    // against a wall loads it above.
+    let cfg = WorldConfig::default();
+    let mut w = world(cfg.clone(), 2);
+    if let Err(e) = w.teleport_robot(approach_pose(&cfg, 0.0, 0.0, 0.2)) {
+        panic!("{e}");
+    }
+    let t = drive_straight(&mut w, 0.2, 5.0, 1.0);
+    assert!(t.circuit_closed);
+    // Ease off to a gentle push and let the switch settle.
+    drive(&mut w, 0.2, 0.2);
+    w.step(60);
+    w.sense();
+    w.step(SUBSTEPS_PER_TICK);
+    assert_eq!(w.sense().values.len(), w.channels().len());
+    assert_eq!(w.reading("bumper"), Some(0.0), "gentle push read as a bump: {:?}", w.ground_truth().bumper_force_n);
+
+    let mut w = world(cfg, 2);
+    if let Err(e) = w.teleport_robot(PlanarPose::new(1.2, 0.0, 0.0)) {
+        panic!("{e}");
+    }
+    drive(&mut w, 1.0, 1.0);
+    w.step(240 * 3);
+    w.sense();
+    w.step(SUBSTEPS_PER_TICK);
+    w.sense();
+    assert_eq!(w.reading("bumper"), Some(1.0), "wall push not a bump: {}", w.ground_truth().bumper_force_n);
+}
