@@ -43,7 +43,11 @@ fn a_robot_driven_into_the_mouth_off_axis_and_off_centre_ends_on_both_pins() {
             }
         }
     }
-    assert!(failures.is_empty(), "did not dock:\n{}", failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "did not dock:\n{}",
+        failures.join("\n")
+    );
 }
 
 #[test]
@@ -85,15 +89,25 @@ fn pins_touch_only_with_compression_and_conduct_only_beyond_the_minimum() {
         w.step(1);
         let t = w.ground_truth();
         for p in &t.pins {
-            assert_eq!(p.touching, p.compression_m > 0.0, "touching without compression at x={x}: {p:?}");
+            assert_eq!(
+                p.touching,
+                p.compression_m > 0.0,
+                "touching without compression at x={x}: {p:?}"
+            );
             if p.electrical {
-                assert!(p.compression_m >= pin.min_contact_compression_m, "electrical below minimum: {p:?}");
+                assert!(
+                    p.compression_m >= pin.min_contact_compression_m,
+                    "electrical below minimum: {p:?}"
+                );
                 assert!(p.resistance_ohm.is_finite() && p.resistance_ohm > 0.0);
             }
             if p.touching {
                 let elastic = pin.preload_n + pin.stiffness_n_per_m * p.compression_m;
                 assert!(p.force_n >= 0.0);
-                assert!((p.force_n - elastic).abs() < 0.05 + pin.damping_n_s_per_m * 0.3, "force {p:?} vs {elastic}");
+                assert!(
+                    (p.force_n - elastic).abs() < 0.05 + pin.damping_n_s_per_m * 0.3,
+                    "force {p:?} vs {elastic}"
+                );
             } else {
                 assert_eq!(p.force_n, 0.0);
                 assert!(!p.electrical);
@@ -103,7 +117,10 @@ fn pins_touch_only_with_compression_and_conduct_only_beyond_the_minimum() {
             saw_free |= !p.touching;
         }
         if !t.circuit_closed {
-            assert_eq!(t.charge_current_a, 0.0, "charging current without contact at x={x}");
+            assert_eq!(
+                t.charge_current_a, 0.0,
+                "charging current without contact at x={x}"
+            );
         }
     }
     assert!(saw_touch && saw_electrical && saw_free);
@@ -125,8 +142,16 @@ fn contact_resistance_falls_as_the_pins_compress() {
         let p = t.pins[0];
         assert!(p.electrical, "not electrical at x={x}: {p:?}");
         if let Some((c, r)) = last {
-            assert!(p.compression_m > c, "compression should grow as the robot moves in");
-            assert!(p.resistance_ohm < r, "resistance should fall: {} then {}", r, p.resistance_ohm);
+            assert!(
+                p.compression_m > c,
+                "compression should grow as the robot moves in"
+            );
+            assert!(
+                p.resistance_ohm < r,
+                "resistance should fall: {} then {}",
+                r,
+                p.resistance_ohm
+            );
         }
         last = Some((p.compression_m, p.resistance_ohm));
     }
@@ -159,8 +184,16 @@ fn charging_current_flows_only_while_the_pins_make_contact() {
     let t = w.ground_truth();
     assert!(t.circuit_closed, "did not dock: {:?}", t.pins);
     assert_eq!(t.station, StationPhase::Charging);
-    assert!(t.charge_current_a > 0.1, "charge current {}", t.charge_current_a);
-    assert!(t.battery_current_a < 0.0, "the cell should be charging: {}", t.battery_current_a);
+    assert!(
+        t.charge_current_a > 0.1,
+        "charge current {}",
+        t.charge_current_a
+    );
+    assert!(
+        t.battery_current_a < 0.0,
+        "the cell should be charging: {}",
+        t.battery_current_a
+    );
 
     // Pulled off the dock: contact opens and the current stops at once.
     if let Err(e) = w.teleport_robot(far) {
@@ -197,7 +230,11 @@ fn cutting_station_power_stops_charging_and_blocking_the_dock_prevents_contact()
         panic!("{e}");
     }
     let t = drive_straight(&mut w, 0.2, 5.0, 1.0);
-    assert!(t.pins.iter().all(|p| !p.touching), "blocked dock still touched: {:?}", t.pins);
+    assert!(
+        t.pins.iter().all(|p| !p.touching),
+        "blocked dock still touched: {:?}",
+        t.pins
+    );
 }
 
 #[test]
@@ -218,7 +255,12 @@ fn a_gentle_push_into_the_dock_is_not_a_bump_but_driving_into_a_wall_is() {
     w.sense();
     w.step(SUBSTEPS_PER_TICK);
     assert_eq!(w.sense().values.len(), w.channels().len());
-    assert_eq!(w.reading("bumper"), Some(0.0), "gentle push read as a bump: {:?}", w.ground_truth().bumper_force_n);
+    assert_eq!(
+        w.reading("bumper"),
+        Some(0.0),
+        "gentle push read as a bump: {:?}",
+        w.ground_truth().bumper_force_n
+    );
 
     let mut w = world(cfg, 2);
     if let Err(e) = w.teleport_robot(PlanarPose::new(1.2, 0.0, 0.0)) {
@@ -229,5 +271,10 @@ fn a_gentle_push_into_the_dock_is_not_a_bump_but_driving_into_a_wall_is() {
     w.sense();
     w.step(SUBSTEPS_PER_TICK);
     w.sense();
-    assert_eq!(w.reading("bumper"), Some(1.0), "wall push not a bump: {}", w.ground_truth().bumper_force_n);
+    assert_eq!(
+        w.reading("bumper"),
+        Some(1.0),
+        "wall push not a bump: {}",
+        w.ground_truth().bumper_force_n
+    );
 }

@@ -11,7 +11,9 @@
 
 use rapier3d::prelude::*;
 
-use super::config::{ArenaConfig, DayCycleConfig, LightConfig, LightKind, ObstacleConfig, ObstacleShape, PlanarPose};
+use super::config::{
+    ArenaConfig, DayCycleConfig, LightConfig, LightKind, ObstacleConfig, ObstacleShape, PlanarPose,
+};
 use super::error::WorldError;
 use super::robot::{GROUP_STATIC, planar_to_pose, upright};
 
@@ -65,8 +67,14 @@ impl Arena {
         let t = 0.05;
         let hz = 0.5 * cfg.wall_height_m;
         for (c, half) in [
-            (Vector::new(hx + t, 0.0, hz), Vector::new(t, hy + 2.0 * t, hz)),
-            (Vector::new(-hx - t, 0.0, hz), Vector::new(t, hy + 2.0 * t, hz)),
+            (
+                Vector::new(hx + t, 0.0, hz),
+                Vector::new(t, hy + 2.0 * t, hz),
+            ),
+            (
+                Vector::new(-hx - t, 0.0, hz),
+                Vector::new(t, hy + 2.0 * t, hz),
+            ),
             (Vector::new(0.0, hy + t, hz), Vector::new(hx, t, hz)),
             (Vector::new(0.0, -hy - t, hz), Vector::new(hx, t, hz)),
         ] {
@@ -81,7 +89,14 @@ impl Arena {
         let mut arena = Self {
             ground,
             obstacles: Vec::new(),
-            lights: cfg.lights.iter().map(|l| AmbientLight { config: l.clone(), on: l.on }).collect(),
+            lights: cfg
+                .lights
+                .iter()
+                .map(|l| AmbientLight {
+                    config: l.clone(),
+                    on: l.on,
+                })
+                .collect(),
             day: cfg.day.clone(),
         };
         for o in &cfg.obstacles {
@@ -91,26 +106,42 @@ impl Arena {
     }
 
     fn obstacle_index(&self, id: &str) -> Result<usize, WorldError> {
-        self.obstacles.iter().position(|o| o.config.id == id).ok_or_else(|| WorldError::UnknownObstacle {
-            id: id.to_string(),
-            known: self.obstacles.iter().map(|o| o.config.id.as_str()).collect::<Vec<_>>().join(", "),
-        })
+        self.obstacles
+            .iter()
+            .position(|o| o.config.id == id)
+            .ok_or_else(|| WorldError::UnknownObstacle {
+                id: id.to_string(),
+                known: self
+                    .obstacles
+                    .iter()
+                    .map(|o| o.config.id.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            })
     }
 
     fn obstacle_pose(shape: &ObstacleShape, pose: &PlanarPose) -> Pose {
         let h = match *shape {
-            ObstacleShape::Box { height_m, .. } | ObstacleShape::Cylinder { height_m, .. } => height_m,
+            ObstacleShape::Box { height_m, .. } | ObstacleShape::Cylinder { height_m, .. } => {
+                height_m
+            }
         };
         planar_to_pose(pose, 0.5 * h)
     }
 
     /// Adds an obstacle (a caretaker drops a box).
-    pub fn add_obstacle(&mut self, cfg: ObstacleConfig, world: &mut PhysicsWorld) -> Result<(), WorldError> {
+    pub fn add_obstacle(
+        &mut self,
+        cfg: ObstacleConfig,
+        world: &mut PhysicsWorld,
+    ) -> Result<(), WorldError> {
         cfg.validate()?;
         if self.obstacles.iter().any(|o| o.config.id == cfg.id) {
             return Err(WorldError::DuplicateObstacle(cfg.id));
         }
-        let body = world.insert_body(RigidBodyBuilder::fixed().pose(Self::obstacle_pose(&cfg.shape, &cfg.pose)));
+        let body = world.insert_body(
+            RigidBodyBuilder::fixed().pose(Self::obstacle_pose(&cfg.shape, &cfg.pose)),
+        );
         let builder = match cfg.shape {
             ObstacleShape::Box {
                 size_x_m,
@@ -118,16 +149,27 @@ impl Arena {
                 height_m,
             } => ColliderBuilder::cuboid(0.5 * size_x_m, 0.5 * size_y_m, 0.5 * height_m),
             ObstacleShape::Cylinder { radius_m, height_m } => {
-                ColliderBuilder::cylinder(0.5 * height_m, radius_m).rotation(upright().to_scaled_axis())
+                ColliderBuilder::cylinder(0.5 * height_m, radius_m)
+                    .rotation(upright().to_scaled_axis())
             }
         };
-        world.insert_collider(builder.friction(cfg.friction).collision_groups(static_groups()), Some(body));
+        world.insert_collider(
+            builder
+                .friction(cfg.friction)
+                .collision_groups(static_groups()),
+            Some(body),
+        );
         self.obstacles.push(Obstacle { config: cfg, body });
         Ok(())
     }
 
     /// Moves an obstacle.
-    pub fn move_obstacle(&mut self, id: &str, pose: PlanarPose, world: &mut PhysicsWorld) -> Result<(), WorldError> {
+    pub fn move_obstacle(
+        &mut self,
+        id: &str,
+        pose: PlanarPose,
+        world: &mut PhysicsWorld,
+    ) -> Result<(), WorldError> {
         let i = self.obstacle_index(id)?;
         let o = &mut self.obstacles[i];
         o.config.pose = pose;
@@ -138,7 +180,11 @@ impl Arena {
     }
 
     /// Removes an obstacle.
-    pub fn remove_obstacle(&mut self, id: &str, world: &mut PhysicsWorld) -> Result<(), WorldError> {
+    pub fn remove_obstacle(
+        &mut self,
+        id: &str,
+        world: &mut PhysicsWorld,
+    ) -> Result<(), WorldError> {
         let i = self.obstacle_index(id)?;
         let o = self.obstacles.remove(i);
         world.remove_body_with_colliders(o.body, true);
@@ -147,12 +193,20 @@ impl Arena {
 
     /// Switches a light.
     pub fn set_light(&mut self, id: &str, on: bool) -> Result<(), WorldError> {
-        let known = self.lights.iter().map(|l| l.config.id.clone()).collect::<Vec<_>>().join(", ");
+        let known = self
+            .lights
+            .iter()
+            .map(|l| l.config.id.clone())
+            .collect::<Vec<_>>()
+            .join(", ");
         let light = self
             .lights
             .iter_mut()
             .find(|l| l.config.id == id)
-            .ok_or_else(|| WorldError::UnknownLight { id: id.to_string(), known })?;
+            .ok_or_else(|| WorldError::UnknownLight {
+                id: id.to_string(),
+                known,
+            })?;
         light.on = on;
         Ok(())
     }
@@ -160,11 +214,13 @@ impl Arena {
     /// Daylight factor 0..1 at virtual time `t_s`: a half-sine between sunrise and sunset.
     pub fn daylight(&self, t_s: f64) -> f32 {
         let d = &self.day;
-        let hour = (f64::from(d.start_hour) + t_s / f64::from(d.day_length_s) * 24.0).rem_euclid(24.0) as f32;
+        let hour = (f64::from(d.start_hour) + t_s / f64::from(d.day_length_s) * 24.0)
+            .rem_euclid(24.0) as f32;
         if hour <= d.sunrise_hour || hour >= d.sunset_hour {
             0.0
         } else {
-            (core::f32::consts::PI * (hour - d.sunrise_hour) / (d.sunset_hour - d.sunrise_hour)).sin()
+            (core::f32::consts::PI * (hour - d.sunrise_hour) / (d.sunset_hour - d.sunrise_hour))
+                .sin()
         }
     }
 

@@ -743,19 +743,63 @@ impl Default for SensorsConfig {
         Self {
             noise_enabled: true,
             mounts: vec![
-                m("tof_front", SensorKind::Tof(TofParams::default()), at(0.082, 0.0, 0.045, 0.0, 0.0)),
-                m("tof_left", SensorKind::Tof(TofParams::default()), at(0.058, 0.058, 0.045, 45.0, 0.0)),
-                m("tof_right", SensorKind::Tof(TofParams::default()), at(0.058, -0.058, 0.045, -45.0, 0.0)),
+                m(
+                    "tof_front",
+                    SensorKind::Tof(TofParams::default()),
+                    at(0.082, 0.0, 0.045, 0.0, 0.0),
+                ),
+                m(
+                    "tof_left",
+                    SensorKind::Tof(TofParams::default()),
+                    at(0.058, 0.058, 0.045, 45.0, 0.0),
+                ),
+                m(
+                    "tof_right",
+                    SensorKind::Tof(TofParams::default()),
+                    at(0.058, -0.058, 0.045, -45.0, 0.0),
+                ),
                 m("bumper", SensorKind::Bumper, MountPose::default()),
-                m("imu", SensorKind::Imu(ImuParams::default()), at(0.0, 0.0, 0.03, 0.0, 0.0)),
-                m("light_left", SensorKind::Light(LightParams::default()), at(0.03, 0.05, 0.064, 60.0, 45.0)),
-                m("light_right", SensorKind::Light(LightParams::default()), at(0.03, -0.05, 0.064, -60.0, 45.0)),
-                m("beacon", SensorKind::Beacon(BeaconParams::default()), at(0.07, 0.0, 0.06, 0.0, 10.0)),
+                m(
+                    "imu",
+                    SensorKind::Imu(ImuParams::default()),
+                    at(0.0, 0.0, 0.03, 0.0, 0.0),
+                ),
+                m(
+                    "light_left",
+                    SensorKind::Light(LightParams::default()),
+                    at(0.03, 0.05, 0.064, 60.0, 45.0),
+                ),
+                m(
+                    "light_right",
+                    SensorKind::Light(LightParams::default()),
+                    at(0.03, -0.05, 0.064, -60.0, 45.0),
+                ),
+                m(
+                    "beacon",
+                    SensorKind::Beacon(BeaconParams::default()),
+                    at(0.07, 0.0, 0.06, 0.0, 10.0),
+                ),
                 m("rssi", SensorKind::Rssi, at(0.0, 0.0, 0.06, 0.0, 0.0)),
-                m("mic", SensorKind::Microphone(MicParams::default()), at(0.0, 0.03, 0.064, 0.0, 90.0)),
-                m("temp", SensorKind::Temperature(TemperatureParams::default()), at(-0.05, 0.0, 0.064, 0.0, 0.0)),
-                m("battery", SensorKind::PowerMonitor(PowerMonitorParams::default()), at(-0.03, 0.0, 0.03, 0.0, 0.0)),
-                m("mcu_temp", SensorKind::McuTemperature(McuTemperatureParams::default()), at(0.0, 0.0, 0.03, 0.0, 0.0)),
+                m(
+                    "mic",
+                    SensorKind::Microphone(MicParams::default()),
+                    at(0.0, 0.03, 0.064, 0.0, 90.0),
+                ),
+                m(
+                    "temp",
+                    SensorKind::Temperature(TemperatureParams::default()),
+                    at(-0.05, 0.0, 0.064, 0.0, 0.0),
+                ),
+                m(
+                    "battery",
+                    SensorKind::PowerMonitor(PowerMonitorParams::default()),
+                    at(-0.03, 0.0, 0.03, 0.0, 0.0),
+                ),
+                m(
+                    "mcu_temp",
+                    SensorKind::McuTemperature(McuTemperatureParams::default()),
+                    at(0.0, 0.0, 0.03, 0.0, 0.0),
+                ),
             ],
         }
     }
@@ -979,11 +1023,19 @@ fn check(ok: bool, key: &'static str, reason: &'static str) -> Result<(), Config
 }
 
 fn positive(v: f32, key: &'static str) -> Result<(), ConfigError> {
-    check(v.is_finite() && v > 0.0, key, "must be a finite number above zero")
+    check(
+        v.is_finite() && v > 0.0,
+        key,
+        "must be a finite number above zero",
+    )
 }
 
 fn non_negative(v: f32, key: &'static str) -> Result<(), ConfigError> {
-    check(v.is_finite() && v >= 0.0, key, "must be a finite number, zero or more")
+    check(
+        v.is_finite() && v >= 0.0,
+        key,
+        "must be a finite number, zero or more",
+    )
 }
 
 impl WorldConfig {
@@ -991,7 +1043,11 @@ impl WorldConfig {
     pub fn validate(&self) -> Result<(), ConfigError> {
         let p = &self.physics;
         positive(p.physics_hz, "physics.physics_hz")?;
-        check(p.physics_hz <= 10_000.0, "physics.physics_hz", "must be at most 10000")?;
+        check(
+            p.physics_hz <= 10_000.0,
+            "physics.physics_hz",
+            "must be at most 10000",
+        )?;
         check(
             (1..=64).contains(&p.solver_iterations),
             "physics.solver_iterations",
@@ -1006,7 +1062,11 @@ impl WorldConfig {
         non_negative(a.floor_friction, "arena.floor_friction")?;
         non_negative(a.wall_friction, "arena.wall_friction")?;
         non_negative(a.diffuse_light_lux, "arena.diffuse_light_lux")?;
-        check(a.ambient_temp_c.is_finite(), "arena.ambient_temp_c", "must be finite")?;
+        check(
+            a.ambient_temp_c.is_finite(),
+            "arena.ambient_temp_c",
+            "must be finite",
+        )?;
         check(
             a.background_noise_db_spl.is_finite(),
             "arena.background_noise_db_spl",
@@ -1026,7 +1086,10 @@ impl WorldConfig {
         }
         for l in &a.lights {
             check(
-                l.x_m.is_finite() && l.y_m.is_finite() && l.z_m.is_finite() && l.facing_yaw_deg.is_finite(),
+                l.x_m.is_finite()
+                    && l.y_m.is_finite()
+                    && l.z_m.is_finite()
+                    && l.facing_yaw_deg.is_finite(),
                 "arena.lights.position",
                 "must be finite",
             )?;
@@ -1046,7 +1109,9 @@ impl WorldConfig {
             "must exceed the mass of both wheels",
         )?;
         check(
-            r.wheel_track_m.is_finite() && r.wheel_track_m > 0.0 && r.wheel_track_m < 2.0 * r.chassis_radius_m,
+            r.wheel_track_m.is_finite()
+                && r.wheel_track_m > 0.0
+                && r.wheel_track_m < 2.0 * r.chassis_radius_m,
             "robot.wheel_track_m",
             "must be above zero and narrower than the chassis",
         )?;
@@ -1112,12 +1177,16 @@ impl WorldConfig {
             "must be wider than dock.throat_width_m",
         )?;
         check(
-            d.funnel_half_angle_deg.is_finite() && d.funnel_half_angle_deg > 1.0 && d.funnel_half_angle_deg < 80.0,
+            d.funnel_half_angle_deg.is_finite()
+                && d.funnel_half_angle_deg > 1.0
+                && d.funnel_half_angle_deg < 80.0,
             "dock.funnel_half_angle_deg",
             "must be between 1 and 80",
         )?;
         check(
-            d.v_back_contact_deg.is_finite() && d.v_back_contact_deg > 10.0 && d.v_back_contact_deg < 85.0,
+            d.v_back_contact_deg.is_finite()
+                && d.v_back_contact_deg > 10.0
+                && d.v_back_contact_deg < 85.0,
             "dock.v_back_contact_deg",
             "must be between 10 and 85",
         )?;
@@ -1140,7 +1209,9 @@ impl WorldConfig {
         )?;
         let pin = &d.pins;
         check(
-            pin.angle_from_axis_deg.is_finite() && pin.angle_from_axis_deg > 0.0 && pin.angle_from_axis_deg < d.v_back_contact_deg + 20.0,
+            pin.angle_from_axis_deg.is_finite()
+                && pin.angle_from_axis_deg > 0.0
+                && pin.angle_from_axis_deg < d.v_back_contact_deg + 20.0,
             "dock.pins.angle_from_axis_deg",
             "must be above zero and near the V-back",
         )?;
@@ -1149,7 +1220,9 @@ impl WorldConfig {
         positive(pin.travel_m, "dock.pins.travel_m")?;
         non_negative(pin.damping_n_s_per_m, "dock.pins.damping_n_s_per_m")?;
         check(
-            pin.nominal_compression_m.is_finite() && pin.nominal_compression_m > 0.0 && pin.nominal_compression_m < pin.travel_m,
+            pin.nominal_compression_m.is_finite()
+                && pin.nominal_compression_m > 0.0
+                && pin.nominal_compression_m < pin.travel_m,
             "dock.pins.nominal_compression_m",
             "must lie inside the pin travel",
         )?;
@@ -1161,7 +1234,9 @@ impl WorldConfig {
             "must be above zero and below the nominal compression",
         )?;
         check(
-            pin.resistance_min_ohm.is_finite() && pin.resistance_min_ohm > 0.0 && pin.resistance_max_ohm >= pin.resistance_min_ohm,
+            pin.resistance_min_ohm.is_finite()
+                && pin.resistance_min_ohm > 0.0
+                && pin.resistance_max_ohm >= pin.resistance_min_ohm,
             "dock.pins.resistance_min_ohm",
             "need 0 < resistance_min_ohm <= resistance_max_ohm",
         )?;
@@ -1195,12 +1270,20 @@ impl WorldConfig {
         }
         for b in &l.beams {
             check(
-                b.centre_deg.is_finite() && b.half_width_deg.is_finite() && b.half_width_deg >= 0.0 && b.edge_deg.is_finite() && b.edge_deg >= 0.0,
+                b.centre_deg.is_finite()
+                    && b.half_width_deg.is_finite()
+                    && b.half_width_deg >= 0.0
+                    && b.edge_deg.is_finite()
+                    && b.edge_deg >= 0.0,
                 "dock.lures.beams",
                 "angles must be finite and widths zero or more",
             )?;
             non_negative(b.intensity_mw_sr, "dock.lures.beams.intensity_mw_sr")?;
-            check(!b.name.is_empty(), "dock.lures.beams.name", "must not be empty")?;
+            check(
+                !b.name.is_empty(),
+                "dock.lures.beams.name",
+                "must not be empty",
+            )?;
         }
 
         let w = &self.power;
@@ -1219,9 +1302,15 @@ impl WorldConfig {
         )?;
         non_negative(w.logic_current_a, "power.logic_current_a")?;
         non_negative(w.led_current_a, "power.led_current_a")?;
-        non_negative(w.mcu_thermal_resistance_k_per_w, "power.mcu_thermal_resistance_k_per_w")?;
+        non_negative(
+            w.mcu_thermal_resistance_k_per_w,
+            "power.mcu_thermal_resistance_k_per_w",
+        )?;
         positive(w.mcu_thermal_tau_s, "power.mcu_thermal_tau_s")?;
-        non_negative(w.body_thermal_resistance_k_per_w, "power.body_thermal_resistance_k_per_w")?;
+        non_negative(
+            w.body_thermal_resistance_k_per_w,
+            "power.body_thermal_resistance_k_per_w",
+        )?;
         positive(w.body_thermal_tau_s, "power.body_thermal_tau_s")?;
 
         let mut seen: Vec<&str> = Vec::new();
@@ -1241,7 +1330,11 @@ impl WorldConfig {
 impl ObstacleConfig {
     /// Checks the obstacle's geometry.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        check(self.pose.is_finite(), "arena.obstacles.pose", "must be finite")?;
+        check(
+            self.pose.is_finite(),
+            "arena.obstacles.pose",
+            "must be finite",
+        )?;
         non_negative(self.friction, "arena.obstacles.friction")?;
         match self.shape {
             ObstacleShape::Box {
@@ -1276,7 +1369,10 @@ impl SensorKind {
                     (p.accel_noise_m_s2, "sensors.imu.accel_noise_m_s2"),
                     (p.gyro_bias_sigma_rad_s, "sensors.imu.gyro_bias_sigma_rad_s"),
                     (p.gyro_noise_rad_s, "sensors.imu.gyro_noise_rad_s"),
-                    (p.motor_vibration_m_s2_per_a, "sensors.imu.motor_vibration_m_s2_per_a"),
+                    (
+                        p.motor_vibration_m_s2_per_a,
+                        "sensors.imu.motor_vibration_m_s2_per_a",
+                    ),
                 ] {
                     non_negative(v, k)?;
                 }
@@ -1292,16 +1388,26 @@ impl SensorKind {
                 non_negative(p.relative_noise, "sensors.beacon.relative_noise")
             }
             SensorKind::Microphone(p) => {
-                check(p.motor_noise_db_spl_at_1a.is_finite(), "sensors.mic.motor_noise_db_spl_at_1a", "must be finite")?;
+                check(
+                    p.motor_noise_db_spl_at_1a.is_finite(),
+                    "sensors.mic.motor_noise_db_spl_at_1a",
+                    "must be finite",
+                )?;
                 non_negative(p.fluctuation_db, "sensors.mic.fluctuation_db")
             }
             SensorKind::Temperature(p) => {
-                non_negative(p.self_heating_coupling, "sensors.temperature.self_heating_coupling")?;
+                non_negative(
+                    p.self_heating_coupling,
+                    "sensors.temperature.self_heating_coupling",
+                )?;
                 non_negative(p.noise_c, "sensors.temperature.noise_c")
             }
             SensorKind::PowerMonitor(p) => {
                 non_negative(p.voltage_ripple_v, "sensors.power_monitor.voltage_ripple_v")?;
-                non_negative(p.motor_current_ripple, "sensors.power_monitor.motor_current_ripple")
+                non_negative(
+                    p.motor_current_ripple,
+                    "sensors.power_monitor.motor_current_ripple",
+                )
             }
             SensorKind::McuTemperature(p) => {
                 non_negative(p.offset_sigma_c, "sensors.mcu_temperature.offset_sigma_c")?;
@@ -1324,7 +1430,13 @@ mod tests {
     fn a_negative_chassis_radius_is_a_config_error() {
         let mut c = WorldConfig::default();
         c.robot.chassis_radius_m = -1.0;
-        assert!(matches!(c.validate(), Err(ConfigError::Invalid { key: "robot.chassis_radius_m", .. })));
+        assert!(matches!(
+            c.validate(),
+            Err(ConfigError::Invalid {
+                key: "robot.chassis_radius_m",
+                ..
+            })
+        ));
     }
 
     #[test]

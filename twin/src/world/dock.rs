@@ -65,7 +65,10 @@ impl DockFrame {
     }
     /// A pose whose local x is the dock-frame direction at angle `yaw_local_rad`.
     pub fn pose(&self, centre: Vector, yaw_local_rad: f32) -> Pose {
-        Pose::from_parts(centre, Rotation::from_rotation_z(self.yaw_rad + yaw_local_rad))
+        Pose::from_parts(
+            centre,
+            Rotation::from_rotation_z(self.yaw_rad + yaw_local_rad),
+        )
     }
 }
 
@@ -108,7 +111,13 @@ fn static_groups() -> InteractionGroups {
 
 impl DockGeometry {
     /// Builds the dock's colliders; `robot_radius_m` is the chassis it is made for.
-    pub fn build(cfg: &DockConfig, robot_radius_m: f32, pad_height_m: f32, ground: RigidBodyHandle, world: &mut PhysicsWorld) -> Self {
+    pub fn build(
+        cfg: &DockConfig,
+        robot_radius_m: f32,
+        pad_height_m: f32,
+        ground: RigidBodyHandle,
+        world: &mut PhysicsWorld,
+    ) -> Self {
         let f = DockFrame::new(&cfg.pose);
         let r = robot_radius_m;
         let t = cfg.wall_thickness_m;
@@ -119,25 +128,29 @@ impl DockGeometry {
 
         // A wall whose inner face runs from a to b (dock frame, 2-D), solid on the
         // side opposite `inner` (a unit normal pointing into the dock).
-        let mut wall = |a: (f32, f32), b: (f32, f32), inner: (f32, f32), world: &mut PhysicsWorld| {
-            let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-            let len = (dx * dx + dy * dy).sqrt();
-            if len < 1.0e-4 {
-                return;
-            }
-            let mid = (0.5 * (a.0 + b.0) - inner.0 * 0.5 * t, 0.5 * (a.1 + b.1) - inner.1 * 0.5 * t);
-            let centre = f.point(mid.0, mid.1, 0.5 * hw);
-            let pose = f.pose(centre, dy.atan2(dx));
-            let h = world.insert_collider(
-                ColliderBuilder::cuboid(0.5 * len + 0.5 * t, 0.5 * t, 0.5 * hw)
-                    .position(pose)
-                    .friction(friction)
-                    .friction_combine_rule(CoefficientCombineRule::Min)
-                    .collision_groups(static_groups()),
-                Some(ground),
-            );
-            colliders.push(h);
-        };
+        let mut wall =
+            |a: (f32, f32), b: (f32, f32), inner: (f32, f32), world: &mut PhysicsWorld| {
+                let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+                let len = (dx * dx + dy * dy).sqrt();
+                if len < 1.0e-4 {
+                    return;
+                }
+                let mid = (
+                    0.5 * (a.0 + b.0) - inner.0 * 0.5 * t,
+                    0.5 * (a.1 + b.1) - inner.1 * 0.5 * t,
+                );
+                let centre = f.point(mid.0, mid.1, 0.5 * hw);
+                let pose = f.pose(centre, dy.atan2(dx));
+                let h = world.insert_collider(
+                    ColliderBuilder::cuboid(0.5 * len + 0.5 * t, 0.5 * t, 0.5 * hw)
+                        .position(pose)
+                        .friction(friction)
+                        .friction_combine_rule(CoefficientCombineRule::Min)
+                        .collision_groups(static_groups()),
+                    Some(ground),
+                );
+                colliders.push(h);
+            };
 
         // V-back, tangent to a centred chassis at ±phi from the nose (-x).
         let phi = cfg.v_back_contact_deg.to_radians();
@@ -152,7 +165,12 @@ impl DockGeometry {
             wall(apex, end, inner, world);
             // Pocket side wall from the V's end to the throat.
             if end.0 < cfg.pocket_length_m {
-                wall(end, (cfg.pocket_length_m, side * half_throat), (0.0, -side), world);
+                wall(
+                    end,
+                    (cfg.pocket_length_m, side * half_throat),
+                    (0.0, -side),
+                    world,
+                );
             }
             // Funnel wall.
             let alpha = cfg.funnel_half_angle_deg.to_radians();
@@ -162,7 +180,10 @@ impl DockGeometry {
             wall(throat, mouth, (alpha.sin(), -side * alpha.cos()), world);
             // Chamfer: a flared tip.
             let beta = alpha + cfg.chamfer_flare_deg.to_radians();
-            let tip = (mouth.0 + beta.cos() * cfg.chamfer_length_m, mouth.1 + side * beta.sin() * cfg.chamfer_length_m);
+            let tip = (
+                mouth.0 + beta.cos() * cfg.chamfer_length_m,
+                mouth.1 + side * beta.sin() * cfg.chamfer_length_m,
+            );
             wall(mouth, tip, (beta.sin(), -side * beta.cos()), world);
         }
 
@@ -173,28 +194,36 @@ impl DockGeometry {
         if h_floor > 0.0 {
             let len = cfg.pocket_length_m - back_x;
             let c = f.point(back_x + 0.5 * len, 0.0, 0.5 * h_floor);
-            colliders.push(world.insert_collider(
-                ColliderBuilder::cuboid(0.5 * len, half_throat + t, 0.5 * h_floor)
-                    .position(f.pose(c, 0.0))
-                    .friction(0.8)
-                    .collision_groups(static_groups()),
-                Some(ground),
-            ));
+            colliders.push(
+                world.insert_collider(
+                    ColliderBuilder::cuboid(0.5 * len, half_throat + t, 0.5 * h_floor)
+                        .position(f.pose(c, 0.0))
+                        .friction(0.8)
+                        .collision_groups(static_groups()),
+                    Some(ground),
+                ),
+            );
             let slope = (h_floor / cfg.ramp_length_m).atan();
             let th = 0.004;
             let half_len = 0.5 * (cfg.ramp_length_m * cfg.ramp_length_m + h_floor * h_floor).sqrt();
             // Top face centre, then half a thickness down along the face normal.
             let normal = f.dir(slope.sin(), 0.0, slope.cos());
-            let top = f.point(cfg.pocket_length_m + 0.5 * cfg.ramp_length_m, 0.0, 0.5 * h_floor);
+            let top = f.point(
+                cfg.pocket_length_m + 0.5 * cfg.ramp_length_m,
+                0.0,
+                0.5 * h_floor,
+            );
             let centre = top - normal * (0.5 * th);
             let rot = Rotation::from_rotation_z(f.yaw_rad) * Rotation::from_rotation_y(slope);
-            colliders.push(world.insert_collider(
-                ColliderBuilder::cuboid(half_len, 0.5 * cfg.mouth_width_m, 0.5 * th)
-                    .position(Pose::from_parts(centre, rot))
-                    .friction(0.8)
-                    .collision_groups(static_groups()),
-                Some(ground),
-            ));
+            colliders.push(
+                world.insert_collider(
+                    ColliderBuilder::cuboid(half_len, 0.5 * cfg.mouth_width_m, 0.5 * th)
+                        .position(Pose::from_parts(centre, rot))
+                        .friction(0.8)
+                        .collision_groups(static_groups()),
+                    Some(ground),
+                ),
+            );
         }
 
         // Mast behind the apex, a little shorter than the LED it carries so the
@@ -202,12 +231,17 @@ impl DockGeometry {
         let mast_r = 0.01;
         let emitter_local = (apex.0 - 0.02, 0.0);
         let mast_h = (cfg.lures.led_height_m - 0.005).max(0.01);
-        colliders.push(world.insert_collider(
-            ColliderBuilder::cylinder(0.5 * mast_h, mast_r)
-                .position(Pose::from_parts(f.point(emitter_local.0, 0.0, 0.5 * mast_h), upright()))
-                .collision_groups(static_groups()),
-            Some(ground),
-        ));
+        colliders.push(
+            world.insert_collider(
+                ColliderBuilder::cylinder(0.5 * mast_h, mast_r)
+                    .position(Pose::from_parts(
+                        f.point(emitter_local.0, 0.0, 0.5 * mast_h),
+                        upright(),
+                    ))
+                    .collision_groups(static_groups()),
+                Some(ground),
+            ),
+        );
 
         // Pins point at the docked centre from ±angle off the nose.
         let theta = cfg.pins.angle_from_axis_deg.to_radians();
@@ -216,7 +250,10 @@ impl DockGeometry {
         let pin = |side: f32| {
             let surface = (-r * theta.cos(), side * r * theta.sin());
             let axis = (theta.cos(), -side * theta.sin());
-            let tip = (surface.0 + axis.0 * cfg.pins.nominal_compression_m, surface.1 + axis.1 * cfg.pins.nominal_compression_m);
+            let tip = (
+                surface.0 + axis.0 * cfg.pins.nominal_compression_m,
+                surface.1 + axis.1 * cfg.pins.nominal_compression_m,
+            );
             PinMount {
                 base: f.point(tip.0 - axis.0 * reach, tip.1 - axis.1 * reach, z_pin),
                 axis: f.dir(axis.0, axis.1, 0.0),
@@ -241,11 +278,19 @@ impl DockGeometry {
     }
 
     /// Inserts the mouth blocker (a caretaker's box across the pocket entrance).
-    pub fn insert_blocker(&self, ground: RigidBodyHandle, world: &mut PhysicsWorld) -> ColliderHandle {
+    pub fn insert_blocker(
+        &self,
+        ground: RigidBodyHandle,
+        world: &mut PhysicsWorld,
+    ) -> ColliderHandle {
         world.insert_collider(
-            ColliderBuilder::cuboid(self.blocker_half.x, self.blocker_half.y, self.blocker_half.z)
-                .position(self.blocker_pose)
-                .collision_groups(static_groups()),
+            ColliderBuilder::cuboid(
+                self.blocker_half.x,
+                self.blocker_half.y,
+                self.blocker_half.z,
+            )
+            .position(self.blocker_pose)
+            .collision_groups(static_groups()),
             Some(ground),
         )
     }

@@ -134,7 +134,13 @@ impl World {
         );
         let springs = DockSprings::new(&cfg.dock.pins, &cfg.dock.soft_stop, &cfg.robot.pads);
         let power = PowerTrain::new(&cfg.power, &cfg.robot, cfg.arena.ambient_temp_c)?;
-        let beam_names: Vec<String> = cfg.dock.lures.beams.iter().map(|b| b.name.clone()).collect();
+        let beam_names: Vec<String> = cfg
+            .dock
+            .lures
+            .beams
+            .iter()
+            .map(|b| b.name.clone())
+            .collect();
         let sensors = SensorSuite::new(&cfg.sensors.mounts, &beam_names, seed);
         Ok(Self {
             cfg,
@@ -174,7 +180,8 @@ impl World {
 
     fn now_ms(&self) -> u32 {
         // Wraps like the station MCU's millisecond counter.
-        ((self.substeps as f64 * 1000.0 / f64::from(self.cfg.physics.physics_hz)) as u64 & 0xffff_ffff) as u32
+        ((self.substeps as f64 * 1000.0 / f64::from(self.cfg.physics.physics_hz)) as u64
+            & 0xffff_ffff) as u32
     }
 
     /// Applies actuator commands; they hold until the next call.
@@ -210,16 +217,26 @@ impl World {
     fn local_air_c(&self) -> f32 {
         let p = self.robot.pose(&self.physics.bodies).translation;
         let l = &self.cfg.dock.lures;
-        sensors::local_air_c(self.cfg.arena.ambient_temp_c, l.warmth_c, l.warmth_radius_m, (p - self.dock.warm_spot).length())
+        sensors::local_air_c(
+            self.cfg.arena.ambient_temp_c,
+            l.warmth_c,
+            l.warmth_radius_m,
+            (p - self.dock.warm_spot).length(),
+        )
     }
 
     fn substep(&mut self) -> Option<RailEvent> {
         let dt = self.dt_s;
         self.robot.clear_forces(&mut self.physics.bodies);
         let speeds = self.robot.wheel_speeds_rad_s(&self.physics.bodies);
-        let torques = self.power.motor_torques([self.command.left_duty, self.command.right_duty], speeds);
-        self.robot.apply_wheel_torques(&mut self.physics.bodies, torques);
-        let spring_bumper_n = self.springs.apply(&self.dock, &self.robot, &mut self.physics, dt);
+        let torques = self
+            .power
+            .motor_torques([self.command.left_duty, self.command.right_duty], speeds);
+        self.robot
+            .apply_wheel_torques(&mut self.physics.bodies, torques);
+        let spring_bumper_n = self
+            .springs
+            .apply(&self.dock, &self.robot, &mut self.physics, dt);
         self.physics.step();
         self.bumper_now_n = self.robot.bumper_contact_force_n(&self.physics, dt) + spring_bumper_n;
         self.bumper_peak_n = self.bumper_peak_n.max(self.bumper_now_n);
@@ -227,7 +244,8 @@ impl World {
         let contact = self.springs.circuit();
         let air = self.local_air_c();
         let now = self.now_ms();
-        self.power.step(dt, self.command.led_level, contact, now, air)
+        self.power
+            .step(dt, self.command.led_level, contact, now, air)
     }
 
     /// Channel names and units of a sensor frame, in order.
@@ -346,9 +364,17 @@ impl World {
         // a body placed inside the raised pocket floor would be violently ejected.
         let probe_z = 0.05;
         let ray = Ray::new(Vector::new(pose.x_m, pose.y_m, probe_z), -Vector::Z);
-        let filter = QueryFilter::default().groups(InteractionGroups::new(Group::ALL, robot::GROUP_STATIC, InteractionTestMode::And));
-        let floor_z = self.physics.cast_ray(&ray, 0.1, true, filter).map_or(0.0, |(_, toi)| probe_z - toi);
-        self.robot.teleport(&mut self.physics.bodies, &pose, floor_z);
+        let filter = QueryFilter::default().groups(InteractionGroups::new(
+            Group::ALL,
+            robot::GROUP_STATIC,
+            InteractionTestMode::And,
+        ));
+        let floor_z = self
+            .physics
+            .cast_ray(&ray, 0.1, true, filter)
+            .map_or(0.0, |(_, toi)| probe_z - toi);
+        self.robot
+            .teleport(&mut self.physics.bodies, &pose, floor_z);
         Ok(())
     }
 
@@ -408,7 +434,12 @@ impl World {
     /// Blocks (or clears) the dock's pocket entrance with a box.
     pub fn block_dock(&mut self, blocked: bool) {
         match (blocked, self.blocker) {
-            (true, None) => self.blocker = Some(self.dock.insert_blocker(self.arena.ground, &mut self.physics)),
+            (true, None) => {
+                self.blocker = Some(
+                    self.dock
+                        .insert_blocker(self.arena.ground, &mut self.physics),
+                )
+            }
             (false, Some(h)) => {
                 self.physics.remove_collider(h);
                 self.blocker = None;
@@ -431,7 +462,15 @@ impl World {
         h.u64(self.substeps);
         for (_, b) in self.physics.bodies.iter() {
             let p = b.position();
-            for v in [p.translation.x, p.translation.y, p.translation.z, p.rotation.x, p.rotation.y, p.rotation.z, p.rotation.w] {
+            for v in [
+                p.translation.x,
+                p.translation.y,
+                p.translation.z,
+                p.rotation.x,
+                p.rotation.y,
+                p.rotation.z,
+                p.rotation.w,
+            ] {
                 h.f32(v);
             }
             let (lv, av) = (b.linvel(), b.angvel());
@@ -444,7 +483,13 @@ impl World {
         h.u64(p.battery.temperature_c().to_bits());
         h.bool(p.rail_on());
         h.u64(u64::from(p.brownouts));
-        for v in [p.last.battery_v, p.last.battery_current_a, p.last.charge_current_a, p.mcu_temp_c, p.body_rise_k] {
+        for v in [
+            p.last.battery_v,
+            p.last.battery_current_a,
+            p.last.charge_current_a,
+            p.mcu_temp_c,
+            p.body_rise_k,
+        ] {
             h.f32(v);
         }
         p.station.hash_into(&mut h);
@@ -453,7 +498,11 @@ impl World {
             h.f32(pin.force_n);
         }
         h.f32(self.springs.stop_compression_m);
-        for v in [self.command.left_duty, self.command.right_duty, self.command.led_level] {
+        for v in [
+            self.command.left_duty,
+            self.command.right_duty,
+            self.command.led_level,
+        ] {
             h.f32(v);
         }
         self.sensors.hash_into(&mut h);

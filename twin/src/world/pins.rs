@@ -89,7 +89,8 @@ impl DockSprings {
         // Pad band height is measured from the surface the robot stands on, i.e. in
         // the chassis frame, so a robot on the raised pocket floor still lines up.
         let height = local.z + body_height_m;
-        let band = (height - self.pad_cfg.centre_height_m).abs() <= 0.5 * self.pad_cfg.band_height_m;
+        let band =
+            (height - self.pad_cfg.centre_height_m).abs() <= 0.5 * self.pad_cfg.band_height_m;
         let in_arc = |a: f32| a >= self.pad_cfg.arc_min_deg && a <= self.pad_cfg.arc_max_deg;
         if !band {
             None
@@ -104,7 +105,9 @@ impl DockSprings {
 
     fn resistance_ohm(&self, compression_m: f32) -> f32 {
         let c = &self.pin_cfg;
-        c.resistance_min_ohm + (c.resistance_max_ohm - c.resistance_min_ohm) * c.min_contact_compression_m / compression_m
+        c.resistance_min_ohm
+            + (c.resistance_max_ohm - c.resistance_min_ohm) * c.min_contact_compression_m
+                / compression_m
     }
 
     fn pin_force_n(&self, compression_m: f32, rate_m_s: f32) -> f32 {
@@ -117,32 +120,49 @@ impl DockSprings {
 
     /// Measures pin and stop compression against the chassis, applies their forces
     /// to it, and returns the force with which they push the bumper back, newtons.
-    pub fn apply(&mut self, dock: &DockGeometry, robot: &RobotBody, world: &mut PhysicsWorld, dt_s: f32) -> f32 {
+    pub fn apply(
+        &mut self,
+        dock: &DockGeometry,
+        robot: &RobotBody,
+        world: &mut PhysicsWorld,
+        dt_s: f32,
+    ) -> f32 {
         let chassis_pose = robot.pose(&world.bodies);
         let Some(shell) = world.colliders.get(robot.shell) else {
             return 0.0;
         };
         // From the body, not the collider: a collider's cached pose is only
         // refreshed inside the physics step, so it is stale right after a teleport.
-        let shell_pose = shell.position_wrt_parent().map_or(*shell.position(), |rel| chassis_pose * *rel);
+        let shell_pose = shell
+            .position_wrt_parent()
+            .map_or(*shell.position(), |rel| chassis_pose * *rel);
         let shape = shell.shared_shape().clone();
         let mut bumper_n = 0.0;
         let mut forces: [(Vector, Vector); 3] = [(Vector::ZERO, Vector::ZERO); 3];
 
         for (i, mount) in dock.pins.iter().enumerate() {
-            let PinMount { base, axis, reach_m } = *mount;
+            let PinMount {
+                base,
+                axis,
+                reach_m,
+            } = *mount;
             let prev = self.pins[i];
             let ray = Ray::new(base, axis);
             let hit = shape.cast_ray(&shell_pose, &ray, reach_m, true);
             let state = match hit {
                 Some(toi) => {
                     let compression = reach_m - toi;
-                    let rate = if prev.touching { (compression - prev.compression_m) / dt_s } else { 0.0 };
+                    let rate = if prev.touching {
+                        (compression - prev.compression_m) / dt_s
+                    } else {
+                        0.0
+                    };
                     let force = self.pin_force_n(compression, rate);
                     let point = base + axis * toi;
                     forces[i] = (axis * force, point);
                     let pad = self.pad_at(&chassis_pose, robot.body_height_m, point);
-                    let electrical = pad.is_some() && compression >= self.pin_cfg.min_contact_compression_m;
+                    let electrical =
+                        pad.is_some() && compression >= self.pin_cfg.min_contact_compression_m;
                     bumper_n += robot.bumper_share_n(&chassis_pose, axis * force, point);
                     PinState {
                         compression_m: compression,
@@ -150,7 +170,11 @@ impl DockSprings {
                         touching: true,
                         electrical,
                         pad,
-                        resistance_ohm: if electrical { self.resistance_ohm(compression) } else { f32::INFINITY },
+                        resistance_ohm: if electrical {
+                            self.resistance_ohm(compression)
+                        } else {
+                            f32::INFINITY
+                        },
                     }
                 }
                 None => PinState {
@@ -168,9 +192,15 @@ impl DockSprings {
         let depth = dock.stop_face_x_m - nose_x;
         let s = &self.stop_cfg;
         if depth > 0.0 && c_local.y.abs() <= s.half_width_m {
-            let rate = if self.stop_compression_m > 0.0 { (depth - self.stop_compression_m) / dt_s } else { 0.0 };
+            let rate = if self.stop_compression_m > 0.0 {
+                (depth - self.stop_compression_m) / dt_s
+            } else {
+                0.0
+            };
             let force = (s.stiffness_n_per_m * depth + s.damping_n_s_per_m * rate).max(0.0);
-            let point = dock.frame.point(nose_x, c_local.y, chassis_pose.translation.z);
+            let point = dock
+                .frame
+                .point(nose_x, c_local.y, chassis_pose.translation.z);
             forces[2] = (dock.frame.axis * force, point);
             self.stop_compression_m = depth;
             self.stop_force_n = force;

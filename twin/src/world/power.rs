@@ -79,12 +79,13 @@ fn battery_config(cfg: &PowerConfig, ambient_c: f32, soc: f32) -> BatteryConfig 
 impl PowerTrain {
     /// Builds cell, motors and station from the configuration.
     pub fn new(cfg: &PowerConfig, robot: &RobotConfig, ambient_c: f32) -> Result<Self, WorldError> {
-        let battery = Battery::new(battery_config(cfg, ambient_c, cfg.initial_soc)).map_err(|_| {
-            ConfigError::Invalid {
-                key: "power",
-                reason: "the battery model refused these cell parameters",
-            }
-        })?;
+        let battery =
+            Battery::new(battery_config(cfg, ambient_c, cfg.initial_soc)).map_err(|_| {
+                ConfigError::Invalid {
+                    key: "power",
+                    reason: "the battery model refused these cell parameters",
+                }
+            })?;
         let motor_cfg = MotorConfig {
             wheel_radius_m: f64::from(robot.wheel_radius_m),
             ..MotorConfig::default()
@@ -97,9 +98,11 @@ impl PowerTrain {
         Ok(Self {
             battery,
             motors: [motor, motor],
-            station: StationPort::new(StationConfig::default()).map_err(|_| ConfigError::Invalid {
-                key: "dock",
-                reason: "the station controller refused its default configuration",
+            station: StationPort::new(StationConfig::default()).map_err(|_| {
+                ConfigError::Invalid {
+                    key: "dock",
+                    reason: "the station controller refused its default configuration",
+                }
             })?,
             cfg: cfg.clone(),
             last: PowerSample {
@@ -143,7 +146,14 @@ impl PowerTrain {
 
     /// Advances the electrics by one substep. `contact` is the closed charging
     /// loop, if the pins close it. Returns a rail transition.
-    pub fn step(&mut self, dt_s: f32, led_level: f32, contact: Option<DockContact>, now_ms: u32, local_air_c: f32) -> Option<RailEvent> {
+    pub fn step(
+        &mut self,
+        dt_s: f32,
+        led_level: f32,
+        contact: Option<DockContact>,
+        now_ms: u32,
+        local_air_c: f32,
+    ) -> Option<RailEvent> {
         let on = self.rail_on();
         let logic_a = if on {
             self.cfg.logic_current_a + self.cfg.led_current_a * led_level.clamp(0.0, 1.0)
@@ -157,9 +167,19 @@ impl PowerTrain {
         let regen_a = (logic_a + motor_a).min(0.0);
 
         let source = ChargerSource::from(self.station.source());
-        let flow = charge_flow(source, ChargerStage::Healthy, contact, &self.battery, f64::from(load_a));
+        let flow = charge_flow(
+            source,
+            ChargerStage::Healthy,
+            contact,
+            &self.battery,
+            f64::from(load_a),
+        );
         let (battery_current_a, charge_a, station_v) = match flow {
-            Ok(f) => (f.battery_current_a as f32 + regen_a, f.station_current_a as f32, f.station_v),
+            Ok(f) => (
+                f.battery_current_a as f32 + regen_a,
+                f.station_current_a as f32,
+                f.station_v,
+            ),
             Err(_) => (load_a + regen_a, 0.0, 0.0),
         };
         let inputs = match flow {
@@ -173,7 +193,10 @@ impl PowerTrain {
         };
         self.station.step(inputs);
 
-        let reading = match self.battery.step(f64::from(battery_current_a), f64::from(dt_s)) {
+        let reading = match self
+            .battery
+            .step(f64::from(battery_current_a), f64::from(dt_s))
+        {
             Ok(r) => r,
             Err(_) => return None,
         };
@@ -186,7 +209,9 @@ impl PowerTrain {
 
         // First-order thermal lags, implicit so any dt is stable.
         let k = dt_s / self.cfg.mcu_thermal_tau_s;
-        let mcu_target = local_air_c + self.body_rise_k + self.cfg.mcu_thermal_resistance_k_per_w * self.last.logic_w;
+        let mcu_target = local_air_c
+            + self.body_rise_k
+            + self.cfg.mcu_thermal_resistance_k_per_w * self.last.logic_w;
         self.mcu_temp_c = (self.mcu_temp_c + k * mcu_target) / (1.0 + k);
         let kb = dt_s / self.cfg.body_thermal_tau_s;
         let body_target = self.cfg.body_thermal_resistance_k_per_w * body_heat;
@@ -205,9 +230,11 @@ impl PowerTrain {
     /// model has no setter, so the cell is rebuilt at this charge; its temperature
     /// restarts at ambient.
     pub fn set_soc(&mut self, soc: f32, ambient_c: f32) -> Result<(), WorldError> {
-        let battery = Battery::new(battery_config(&self.cfg, ambient_c, soc)).map_err(|_| WorldError::BadPerturbation {
-            what: "set_soc",
-            reason: "the battery model refused the charge",
+        let battery = Battery::new(battery_config(&self.cfg, ambient_c, soc)).map_err(|_| {
+            WorldError::BadPerturbation {
+                what: "set_soc",
+                reason: "the battery model refused the charge",
+            }
         })?;
         self.battery = battery;
         self.last.battery_v = self.battery.terminal_v(0.0) as f32;

@@ -68,7 +68,9 @@ impl RobotBody {
         let chassis_mass = cfg.mass_kg - 2.0 * cfg.wheel_mass_kg;
         // Solid cylinder inertia: the battery and board fill the shell roughly evenly.
         let i_z = 0.5 * chassis_mass * radius * radius;
-        let i_xy = chassis_mass * (3.0 * radius * radius + cfg.chassis_height_m * cfg.chassis_height_m) / 12.0;
+        let i_xy = chassis_mass
+            * (3.0 * radius * radius + cfg.chassis_height_m * cfg.chassis_height_m)
+            / 12.0;
         let mass_props = MassProperties::new(
             Vector::new(cfg.com_offset_x_m, 0.0, -0.3 * half_h),
             chassis_mass,
@@ -81,7 +83,8 @@ impl RobotBody {
                 .can_sleep(false)
                 .ccd_enabled(false),
         );
-        let chassis_groups = InteractionGroups::new(GROUP_CHASSIS, GROUP_STATIC, InteractionTestMode::And);
+        let chassis_groups =
+            InteractionGroups::new(GROUP_CHASSIS, GROUP_STATIC, InteractionTestMode::And);
         let shell = world.insert_collider(
             ColliderBuilder::cylinder(half_h, radius)
                 .rotation(upright().to_scaled_axis())
@@ -110,7 +113,8 @@ impl RobotBody {
             Vector::new(cfg.axle_offset_x_m, half_track, wheel_z),
             Vector::new(cfg.axle_offset_x_m, -half_track, wheel_z),
         ];
-        let wheel_groups = InteractionGroups::new(GROUP_WHEEL, GROUP_STATIC, InteractionTestMode::And);
+        let wheel_groups =
+            InteractionGroups::new(GROUP_WHEEL, GROUP_STATIC, InteractionTestMode::And);
         let wheel_i = 0.5 * cfg.wheel_mass_kg * cfg.wheel_radius_m * cfg.wheel_radius_m;
         let mut wheels = [chassis; 2];
         for (slot, anchor) in wheels.iter_mut().zip(wheel_anchor) {
@@ -163,14 +167,20 @@ impl RobotBody {
 
     /// Chassis pose.
     pub fn pose(&self, bodies: &RigidBodySet) -> Pose {
-        bodies.get(self.chassis).map_or(Pose::IDENTITY, |b| *b.position())
+        bodies
+            .get(self.chassis)
+            .map_or(Pose::IDENTITY, |b| *b.position())
     }
 
     /// Planar pose of the chassis (x, y, yaw).
     pub fn planar(&self, bodies: &RigidBodySet) -> PlanarPose {
         let p = self.pose(bodies);
         let fwd = p.rotation * Vector::X;
-        PlanarPose::new(p.translation.x, p.translation.y, fwd.y.atan2(fwd.x).to_degrees())
+        PlanarPose::new(
+            p.translation.x,
+            p.translation.y,
+            fwd.y.atan2(fwd.x).to_degrees(),
+        )
     }
 
     /// Wheel angular velocities relative to the chassis, rad/s, positive forward.
@@ -180,7 +190,8 @@ impl RobotBody {
         };
         let axis = c.rotation() * Vector::Y;
         let wc = c.angvel();
-        self.wheels.map(|w| bodies.get(w).map_or(0.0, |b| (b.angvel() - wc).dot(axis)))
+        self.wheels
+            .map(|w| bodies.get(w).map_or(0.0, |b| (b.angvel() - wc).dot(axis)))
     }
 
     /// Clears last substep's user forces on all robot bodies.
@@ -195,7 +206,9 @@ impl RobotBody {
 
     /// Applies motor torques at the wheels; the gearbox housing pushes back on the chassis.
     pub fn apply_wheel_torques(&self, bodies: &mut RigidBodySet, torque_nm: [f32; 2]) {
-        let axis = bodies.get(self.chassis).map_or(Vector::Y, |c| c.rotation() * Vector::Y);
+        let axis = bodies
+            .get(self.chassis)
+            .map_or(Vector::Y, |c| c.rotation() * Vector::Y);
         let mut reaction = Vector::ZERO;
         for (w, t) in self.wheels.iter().zip(torque_nm) {
             if let Some(b) = bodies.get_mut(*w) {
@@ -263,7 +276,11 @@ impl RobotBody {
             for m in pair.solver_manifolds() {
                 let along = m.data.normal.dot(fwd).abs();
                 for c in &m.points {
-                    let local = if shell_is_first { c.local_p1 } else { c.local_p2 };
+                    let local = if shell_is_first {
+                        c.local_p1
+                    } else {
+                        c.local_p2
+                    };
                     let Some(shell) = world.colliders.get(self.shell) else {
                         continue;
                     };

@@ -10,7 +10,9 @@
 //! Invariants: with mains cut, the output is off and nothing is emitted; a
 //! restored station boots fresh into IDLE; time is passed in.
 
-use emergent_station::{AudioMode, SourceCommand, Station, StationConfig, StationInputs, StationOutput, StationState};
+use emergent_station::{
+    AudioMode, SourceCommand, Station, StationConfig, StationInputs, StationOutput, StationState,
+};
 
 use super::noise::Fnv1a64;
 
@@ -62,7 +64,7 @@ impl StationPort {
     /// The station's own configuration error.
     pub fn new(config: StationConfig) -> Result<Self, emergent_station::StationConfigError> {
         Ok(Self {
-            station: Station::new(config.clone())?,
+            station: Station::new(config)?,
             config,
             output: None,
             powered: true,
@@ -78,7 +80,7 @@ impl StationPort {
         }
         self.powered = powered;
         self.output = None;
-        if powered && let Ok(s) = Station::new(self.config.clone()) {
+        if powered && let Ok(s) = Station::new(self.config) {
             self.station = s;
         }
     }

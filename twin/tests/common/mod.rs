@@ -37,7 +37,11 @@ pub fn drive_straight(w: &mut World, speed_m_s: f32, seconds: f32, max_duty: f32
     for _ in 0..ticks {
         let t = w.ground_truth();
         let duty = |omega: f32| (0.35 + 0.08 * (target - omega)).clamp(-max_duty, max_duty);
-        drive(w, duty(t.wheel_speed_rad_s[0]), duty(t.wheel_speed_rad_s[1]));
+        drive(
+            w,
+            duty(t.wheel_speed_rad_s[0]),
+            duty(t.wheel_speed_rad_s[1]),
+        );
         w.step(SUBSTEPS_PER_TICK);
     }
     w.ground_truth()
@@ -48,7 +52,8 @@ pub fn drive_straight(w: &mut World, speed_m_s: f32, seconds: f32, max_duty: f32
 pub fn approach_pose(cfg: &WorldConfig, offset_m: f32, angle_deg: f32, back_m: f32) -> PlanarPose {
     let d = &cfg.dock;
     let alpha = d.funnel_half_angle_deg.to_radians();
-    let mouth_x = d.pocket_length_m + (0.5 * d.mouth_width_m - 0.5 * d.throat_width_m) / alpha.tan();
+    let mouth_x =
+        d.pocket_length_m + (0.5 * d.mouth_width_m - 0.5 * d.throat_width_m) / alpha.tan();
     let heading_local = core::f32::consts::PI + angle_deg.to_radians();
     let (hx, hy) = (heading_local.cos(), heading_local.sin());
     let (sx, sy) = (mouth_x - hx * back_m, offset_m - hy * back_m);

@@ -39,7 +39,13 @@ impl BeaconReceiver {
         Self { p: p.clone() }
     }
 
-    pub(super) fn read(&mut self, ctx: &SenseContext<'_>, mount: &MountPose, s: &mut NoiseStream, out: &mut Vec<f32>) {
+    pub(super) fn read(
+        &mut self,
+        ctx: &SenseContext<'_>,
+        mount: &MountPose,
+        s: &mut NoiseStream,
+        out: &mut Vec<f32>,
+    ) {
         let pose = ctx.mount_pose(mount);
         let at = pose.translation;
         let normal = pose.rotation * Vector::X;
@@ -50,10 +56,12 @@ impl BeaconReceiver {
         let in_fov = cos_inc > self.p.half_fov_deg.to_radians().cos();
         let rel = ctx.dock.frame.local(at) - ctx.dock.frame.local(src);
         let beta_deg = rel.y.atan2(rel.x).to_degrees();
-        let visible = in_fov && rel.x > 0.0 && ctx.emission.beams_level > 0.0 && ctx.line_of_sight(at, src);
+        let visible =
+            in_fov && rel.x > 0.0 && ctx.emission.beams_level > 0.0 && ctx.line_of_sight(at, src);
         for b in &ctx.lures.beams {
             let e = if visible {
-                b.intensity_mw_sr * ctx.emission.beams_level * beam_gain(b, beta_deg) * cos_inc / dist2
+                b.intensity_mw_sr * ctx.emission.beams_level * beam_gain(b, beta_deg) * cos_inc
+                    / dist2
             } else {
                 0.0
             };

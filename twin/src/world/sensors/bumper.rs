@@ -13,6 +13,10 @@ pub(super) struct Bumper;
 
 impl Bumper {
     pub(super) fn read(&mut self, ctx: &SenseContext<'_>) -> f32 {
-        if ctx.bumper_peak_n >= ctx.bumper_threshold_n { 1.0 } else { 0.0 }
+        if ctx.bumper_peak_n >= ctx.bumper_threshold_n {
+            1.0
+        } else {
+            0.0
+        }
     }
 }

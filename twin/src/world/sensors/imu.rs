@@ -37,7 +37,12 @@ impl Imu {
         }
     }
 
-    pub(super) fn read(&mut self, ctx: &SenseContext<'_>, mount: &MountPose, s: &mut NoiseStream) -> [f32; 6] {
+    pub(super) fn read(
+        &mut self,
+        ctx: &SenseContext<'_>,
+        mount: &MountPose,
+        s: &mut NoiseStream,
+    ) -> [f32; 6] {
         let pose = ctx.mount_pose(mount);
         let r = pose.translation - ctx.chassis.translation;
         let v_point = ctx.linvel + ctx.angvel.cross(r);
@@ -53,7 +58,11 @@ impl Imu {
         let motor_a: f32 = ctx.power.motor_current_a.iter().map(|i| i.abs()).sum();
         let sa = self.p.accel_noise_m_s2 + self.p.motor_vibration_m_s2_per_a * motor_a;
         let sg = self.p.gyro_noise_rad_s;
-        let (ab, gb) = if ctx.noise_on { (self.accel_bias, self.gyro_bias) } else { (Vector::ZERO, Vector::ZERO) };
+        let (ab, gb) = if ctx.noise_on {
+            (self.accel_bias, self.gyro_bias)
+        } else {
+            (Vector::ZERO, Vector::ZERO)
+        };
         [
             f.x + ab.x + ctx.noise(s, sa),
             f.y + ab.y + ctx.noise(s, sa),

@@ -22,7 +22,13 @@ pub(super) struct LightSensor {
 }
 
 /// Illuminance from one point source of intensity `cd` at `src`, lux.
-pub(super) fn point_lux(ctx: &SenseContext<'_>, at: Vector, normal: Vector, src: Vector, cd: f32) -> f32 {
+pub(super) fn point_lux(
+    ctx: &SenseContext<'_>,
+    at: Vector,
+    normal: Vector,
+    src: Vector,
+    cd: f32,
+) -> f32 {
     if cd <= 0.0 {
         return 0.0;
     }
@@ -40,7 +46,12 @@ impl LightSensor {
         Self { p: p.clone() }
     }
 
-    pub(super) fn read(&mut self, ctx: &SenseContext<'_>, mount: &MountPose, s: &mut NoiseStream) -> f32 {
+    pub(super) fn read(
+        &mut self,
+        ctx: &SenseContext<'_>,
+        mount: &MountPose,
+        s: &mut NoiseStream,
+    ) -> f32 {
         let pose = ctx.mount_pose(mount);
         let at = pose.translation;
         let normal = pose.rotation * Vector::X;

@@ -133,7 +133,8 @@ impl SenseContext<'_> {
     pub fn mount_pose(&self, m: &MountPose) -> Pose {
         let local = Pose::from_parts(
             Vector::new(m.x_m, m.y_m, m.z_m - self.body_height_m),
-            Rotation::from_rotation_z(m.yaw_deg.to_radians()) * Rotation::from_rotation_y(-m.pitch_deg.to_radians()),
+            Rotation::from_rotation_z(m.yaw_deg.to_radians())
+                * Rotation::from_rotation_y(-m.pitch_deg.to_radians()),
         );
         self.chassis * local
     }
@@ -147,14 +148,24 @@ impl SenseContext<'_> {
             return true;
         }
         let ray = Ray::new(from, d / len);
-        let filter = QueryFilter::default().groups(InteractionGroups::new(Group::ALL, GROUP_STATIC, InteractionTestMode::And));
+        let filter = QueryFilter::default().groups(InteractionGroups::new(
+            Group::ALL,
+            GROUP_STATIC,
+            InteractionTestMode::And,
+        ));
         // Stop short of the source: lamps and windows sit on or in a wall.
-        self.physics.cast_ray(&ray, (len - 0.01).max(0.0), true, filter).is_none()
+        self.physics
+            .cast_ray(&ray, (len - 0.01).max(0.0), true, filter)
+            .is_none()
     }
 
     /// A noise sample scaled by the master switch.
     pub fn noise(&self, stream: &mut NoiseStream, sigma: f32) -> f32 {
-        if self.noise_on { stream.normal(sigma) } else { 0.0 }
+        if self.noise_on {
+            stream.normal(sigma)
+        } else {
+            0.0
+        }
     }
 }
 
@@ -195,7 +206,11 @@ impl SensorSuite {
         for m in mounts {
             let mut stream = NoiseStream::named(world_seed, &format!("sensor/{}", m.id));
             let ch = |suffix: &str, unit: Unit| ChannelInfo {
-                name: if suffix.is_empty() { m.id.clone() } else { format!("{}.{}", m.id, suffix) },
+                name: if suffix.is_empty() {
+                    m.id.clone()
+                } else {
+                    format!("{}.{}", m.id, suffix)
+                },
                 unit,
             };
             let unit = match &m.kind {

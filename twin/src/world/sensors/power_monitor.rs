@@ -24,7 +24,8 @@ impl PowerMonitor {
     pub(super) fn read(&mut self, ctx: &SenseContext<'_>, s: &mut NoiseStream) -> [f32; 2] {
         let motor_a: f32 = ctx.power.motor_current_a.iter().map(|i| i.abs()).sum();
         let v = ctx.power.battery_v + ctx.noise(s, self.p.voltage_ripple_v);
-        let i = ctx.power.battery_current_a + ctx.noise(s, self.p.motor_current_ripple * motor_a + 1.0e-4);
+        let i = ctx.power.battery_current_a
+            + ctx.noise(s, self.p.motor_current_ripple * motor_a + 1.0e-4);
         [v, i]
     }
 }

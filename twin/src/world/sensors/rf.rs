@@ -10,7 +10,6 @@
 //!
 //! Must not know: packet formats. Invariant: reading ≥ the noise floor.
 
-
 use super::SenseContext;
 use crate::world::config::MountPose;
 use crate::world::noise::{CorrelatedField, NoiseStream, derive_seed};
@@ -32,7 +31,12 @@ impl Rssi {
         }
     }
 
-    pub(super) fn read(&mut self, ctx: &SenseContext<'_>, mount: &MountPose, s: &mut NoiseStream) -> f32 {
+    pub(super) fn read(
+        &mut self,
+        ctx: &SenseContext<'_>,
+        mount: &MountPose,
+        s: &mut NoiseStream,
+    ) -> f32 {
         let l = ctx.lures;
         let at = ctx.mount_pose(mount).translation;
         let src = ctx.dock.emitter;
@@ -42,13 +46,19 @@ impl Rssi {
         let dist = (at - src).length().max(0.05);
         let rel = ctx.dock.frame.local(at) - ctx.dock.frame.local(src);
         let cos_beta = rel.x / rel.length().max(1.0e-6);
-        let gain = l.rf_back_gain_db + (l.rf_front_gain_db - l.rf_back_gain_db) * 0.5 * (1.0 + cos_beta);
+        let gain =
+            l.rf_back_gain_db + (l.rf_front_gain_db - l.rf_back_gain_db) * 0.5 * (1.0 + cos_beta);
         let shadow = if ctx.noise_on {
-            l.rf_shadowing_sigma_db * CorrelatedField::new(self.seed, l.rf_shadowing_length_m).at(at.x, at.y)
+            l.rf_shadowing_sigma_db
+                * CorrelatedField::new(self.seed, l.rf_shadowing_length_m).at(at.x, at.y)
         } else {
             0.0
         };
-        let blocked = if ctx.line_of_sight(at, src) { 0.0 } else { OBSTRUCTION_LOSS_DB };
+        let blocked = if ctx.line_of_sight(at, src) {
+            0.0
+        } else {
+            OBSTRUCTION_LOSS_DB
+        };
         let rssi = l.rf_tx_power_dbm + ctx.emission.rf_power_offset_db + gain
             - l.rf_loss_at_1m_db
             - 10.0 * l.rf_path_loss_exponent * dist.log10()

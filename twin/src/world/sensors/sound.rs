@@ -30,7 +30,12 @@ impl Microphone {
         Self { p: p.clone() }
     }
 
-    pub(super) fn read(&mut self, ctx: &SenseContext<'_>, mount: &MountPose, s: &mut NoiseStream) -> f32 {
+    pub(super) fn read(
+        &mut self,
+        ctx: &SenseContext<'_>,
+        mount: &MountPose,
+        s: &mut NoiseStream,
+    ) -> f32 {
         let at = ctx.mount_pose(mount).translation;
         let d = (at - ctx.dock.hum_source).length().max(0.05);
         let spread = 20.0 * d.log10();

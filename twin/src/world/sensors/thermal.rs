@@ -27,10 +27,20 @@ impl AirTemperature {
         Self { p: p.clone() }
     }
 
-    pub(super) fn read(&mut self, ctx: &SenseContext<'_>, mount: &MountPose, s: &mut NoiseStream) -> f32 {
+    pub(super) fn read(
+        &mut self,
+        ctx: &SenseContext<'_>,
+        mount: &MountPose,
+        s: &mut NoiseStream,
+    ) -> f32 {
         let at = ctx.mount_pose(mount).translation;
         let d = (at - ctx.dock.warm_spot).length();
-        let air = local_air_c(ctx.ambient_c, ctx.lures.warmth_c, ctx.lures.warmth_radius_m, d);
+        let air = local_air_c(
+            ctx.ambient_c,
+            ctx.lures.warmth_c,
+            ctx.lures.warmth_radius_m,
+            d,
+        );
         air + self.p.self_heating_coupling * ctx.body_rise_k + ctx.noise(s, self.p.noise_c)
     }
 }

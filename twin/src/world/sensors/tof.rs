@@ -23,11 +23,20 @@ impl Tof {
         Self { p: p.clone() }
     }
 
-    pub(super) fn read(&mut self, ctx: &SenseContext<'_>, mount: &MountPose, s: &mut NoiseStream) -> f32 {
+    pub(super) fn read(
+        &mut self,
+        ctx: &SenseContext<'_>,
+        mount: &MountPose,
+        s: &mut NoiseStream,
+    ) -> f32 {
         let pose = ctx.mount_pose(mount);
         let dir = pose.rotation * Vector::X;
         let ray = Ray::new(pose.translation, dir);
-        let filter = QueryFilter::default().groups(InteractionGroups::new(Group::ALL, GROUP_STATIC, InteractionTestMode::And));
+        let filter = QueryFilter::default().groups(InteractionGroups::new(
+            Group::ALL,
+            GROUP_STATIC,
+            InteractionTestMode::And,
+        ));
         match ctx.physics.cast_ray(&ray, self.p.max_range_m, true, filter) {
             Some((_, toi)) => {
                 let sigma = self.p.sigma_m + self.p.sigma_per_m * toi;
