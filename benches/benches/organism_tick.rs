@@ -18,7 +18,10 @@ type Full = Organism<S, A, 1024>;
 /// Frames that change every channel a lot, so almost every tick stores a
 /// new contingency, while the place channels sweep slowly through their
 /// ranges, so the organism visits many places (and so many memory sets).
-fn restless_frame(cfg: &emergent_firmware::organism::OrganismConfig<S, A>, t: u32) -> SensorFrame<S> {
+fn restless_frame(
+    cfg: &emergent_firmware::organism::OrganismConfig<S, A>,
+    t: u32,
+) -> SensorFrame<S> {
     let mut f = SensorFrame::zeroed(t);
     let mut x = t.wrapping_mul(0x9e37_79b9) ^ 0x5bd1_e995;
     for (i, ch) in cfg.schema.sensors.iter().enumerate() {
@@ -44,13 +47,19 @@ fn filled(cfg: &emergent_firmware::organism::OrganismConfig<S, A>) -> Box<Full> 
         o.tick(&restless_frame(cfg, t));
         t += 1;
     }
-    assert_eq!(o.life().memory.occupied(), 1024, "memory filled after {t} ticks");
+    assert_eq!(
+        o.life().memory.occupied(),
+        1024,
+        "memory filled after {t} ticks"
+    );
     o
 }
 
 fn bench(c: &mut Criterion) {
     let cfg = config(9);
-    let frames: Vec<_> = (0..4096).map(|t| plausible_frame(&cfg, 1_000_000 + t)).collect();
+    let frames: Vec<_> = (0..4096)
+        .map(|t| plausible_frame(&cfg, 1_000_000 + t))
+        .collect();
     eprintln!(
         "organism state: {} bytes (S = {S}, A = {A}, 1024 contingencies)",
         core::mem::size_of::<Full>()
@@ -66,7 +75,7 @@ fn bench(c: &mut Criterion) {
             let mut o = Box::new(organism::<1024>(9));
             for k in 0..iters {
                 if k % 256 == 255 {
-                    o = Box::new(organism::<1024>(9));
+                    *o = organism::<1024>(9);
                 }
                 i = (i + 1) % frames.len();
                 let start = Instant::now();

@@ -69,7 +69,11 @@ mod tests {
     #[test]
     fn atan2_covers_all_quadrants() {
         assert!(close(atan2(ONE, ONE), core::f64::consts::FRAC_PI_4, 1e-3));
-        assert!(close(atan2(ONE, -ONE), 3.0 * core::f64::consts::FRAC_PI_4, 1e-3));
+        assert!(close(
+            atan2(ONE, -ONE),
+            3.0 * core::f64::consts::FRAC_PI_4,
+            1e-3
+        ));
         assert!(close(atan2(-ONE, ONE), -core::f64::consts::FRAC_PI_4, 1e-3));
         assert!(close(atan2(ONE, ZERO), core::f64::consts::FRAC_PI_2, 1e-3));
         assert_eq!(atan2(ZERO, ZERO), ZERO);

@@ -20,7 +20,10 @@ pub struct SensorFrame<const S: usize> {
 impl<const S: usize> SensorFrame<S> {
     /// A frame of zeros at `tick`.
     pub const fn zeroed(tick: u32) -> Self {
-        Self { tick, counts: [0; S] }
+        Self {
+            tick,
+            counts: [0; S],
+        }
     }
 }
 

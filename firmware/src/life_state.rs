@@ -273,7 +273,8 @@ pub fn encode_record<'b, const S: usize, const A: usize, const C: usize>(
         ),
         Section::End => return Ok(None),
     };
-    out.map(|b| Some(&*b)).map_err(|_| EncodeError::BufferTooSmall)
+    out.map(|b| Some(&*b))
+        .map_err(|_| EncodeError::BufferTooSmall)
 }
 
 /// Writes the whole life as one blob into `out`; returns its length.
@@ -395,7 +396,8 @@ impl<'s, Src: BlobSource> Window<'s, Src> {
             self.buf.copy_within(self.lo..self.hi, 0);
             self.hi -= self.lo;
             self.lo = 0;
-            self.src.read(self.next, &mut self.buf[self.hi..self.hi + more])?;
+            self.src
+                .read(self.next, &mut self.buf[self.hi..self.hi + more])?;
             self.hi += more;
             self.next += more as u32;
         }
@@ -473,13 +475,17 @@ fn apply<const S: usize, const A: usize, const C: usize>(
     let mut saved_actuators: Vec<ActuatorChannel, A> = Vec::new();
     for _ in 0..na {
         let rec: ActuatorChannel = w.take()?;
-        saved_actuators.push(rec).map_err(|_| DecodeError::DoesNotFit)?;
+        saved_actuators
+            .push(rec)
+            .map_err(|_| DecodeError::DoesNotFit)?;
     }
     let mut ring = [TraceEntry::default(); TRACE_LEN];
     for e in &mut ring {
         *e = w.take()?;
     }
-    let unmatched_mask: u32 = (0..ns).filter(|&i| map[i].is_none()).fold(0, |m, i| m | 1 << i);
+    let unmatched_mask: u32 = (0..ns)
+        .filter(|&i| map[i].is_none())
+        .fold(0, |m, i| m | 1 << i);
     let same_capacity = usize::from(core.capacity) == C;
 
     if write {
@@ -494,7 +500,9 @@ fn apply<const S: usize, const A: usize, const C: usize>(
             life.previous_counts[j] = match saved {
                 Some(_) if same_body => core.previous_counts[j],
                 Some(i) => core.previous_counts[i],
-                None => ((i32::from(a.min) + i32::from(a.max)) / 2).clamp(i32::from(a.safe_min), i32::from(a.safe_max)) as i16,
+                None => ((i32::from(a.min) + i32::from(a.max)) / 2)
+                    .clamp(i32::from(a.safe_min), i32::from(a.safe_max))
+                    as i16,
             };
         }
         life.previous_action_code = core.previous_action_code;
@@ -515,7 +523,9 @@ fn apply<const S: usize, const A: usize, const C: usize>(
         };
         life.memory = crate::organism::contingency_memory::ContingencyMemory::new();
         life.spatial.clear();
-        life.spatial.current = core.spatial_current.filter(|c| usize::from(*c) < PLACE_CELLS);
+        life.spatial.current = core
+            .spatial_current
+            .filter(|c| usize::from(*c) < PLACE_CELLS);
         life.spatial.dwell_reward = core.dwell_reward;
         life.spatial.dwell_ticks = core.dwell_ticks;
         life.spatial.dwell_action[..na].copy_from_slice(&core.dwell_action);
@@ -636,7 +646,10 @@ mod tests {
         assert!(report.remapped);
         assert_eq!(report.unmatched_sensors, 0);
         assert_eq!(other.life().previous[3], original.life().previous[0]);
-        assert_eq!(other.life().memory.occupied(), original.life().memory.occupied());
+        assert_eq!(
+            other.life().memory.occupied(),
+            original.life().memory.occupied()
+        );
     }
 
     #[test]
@@ -651,7 +664,13 @@ mod tests {
         let report = restore(&mut other, &mut &buf[..n]).unwrap();
         assert_eq!(report.unmatched_sensors, 1);
         assert!(report.faded > 0);
-        let faded = other.life().memory.slots().iter().filter(|e| e.fast_fade).count();
+        let faded = other
+            .life()
+            .memory
+            .slots()
+            .iter()
+            .filter(|e| e.fast_fade)
+            .count();
         assert_eq!(faded, usize::from(report.faded));
     }
 
@@ -663,12 +682,21 @@ mod tests {
         let mut target = small(1);
         let mut bad = buf;
         bad[0] ^= 1;
-        assert_eq!(restore(&mut target, &mut &bad[..n]), Err(DecodeError::BadMagic));
+        assert_eq!(
+            restore(&mut target, &mut &bad[..n]),
+            Err(DecodeError::BadMagic)
+        );
         let mut bad = buf;
         bad[13] ^= 1;
-        assert_eq!(restore(&mut target, &mut &bad[..n]), Err(DecodeError::HeaderCrc));
+        assert_eq!(
+            restore(&mut target, &mut &bad[..n]),
+            Err(DecodeError::HeaderCrc)
+        );
         let mut bad = buf;
         bad[HEADER_LEN + 5] ^= 1;
-        assert_eq!(restore(&mut target, &mut &bad[..n]), Err(DecodeError::BodyCrc));
+        assert_eq!(
+            restore(&mut target, &mut &bad[..n]),
+            Err(DecodeError::BodyCrc)
+        );
     }
 }

@@ -130,7 +130,10 @@ impl<const S: usize, const A: usize> BodySchema<S, A> {
     /// names. Stable across targets (no `usize`, no `Hash`).
     pub fn fingerprint(&self) -> u32 {
         let mut digest = crate::CRC32.digest();
-        canonical::feed(&mut digest, &(self.sensors.len() as u8, self.actuators.len() as u8));
+        canonical::feed(
+            &mut digest,
+            &(self.sensors.len() as u8, self.actuators.len() as u8),
+        );
         for s in &self.sensors {
             canonical::feed(&mut digest, &s.canonical());
         }
@@ -144,7 +147,14 @@ impl<const S: usize, const A: usize> BodySchema<S, A> {
 impl SensorChannel {
     /// Every field but the name, in a fixed order.
     fn canonical(&self) -> impl Serialize {
-        (self.kind, self.min, self.max, self.rate_hz, self.mount_deg, self.place_bins)
+        (
+            self.kind,
+            self.min,
+            self.max,
+            self.rate_hz,
+            self.mount_deg,
+            self.place_bins,
+        )
     }
 
     /// CRC-32 of this channel's canonical descriptor: how memory keys name a
@@ -166,7 +176,13 @@ impl ActuatorChannel {
     fn canonical(&self) -> impl Serialize {
         (
             self.kind,
-            (self.min, self.max, self.rate_limit, self.safe_min, self.safe_max),
+            (
+                self.min,
+                self.max,
+                self.rate_limit,
+                self.safe_min,
+                self.safe_max,
+            ),
             (self.energy_cost, self.fatigue_cost, self.drift),
         )
     }

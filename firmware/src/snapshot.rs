@@ -18,7 +18,9 @@
 //!
 //! [`life_state`]: crate::life_state
 
-use crate::life_state::{self, BlobSource, DecodeError, HEADER_LEN, Header, MAX_RECORD_LEN, RestoreReport, VERSION};
+use crate::life_state::{
+    self, BlobSource, DecodeError, HEADER_LEN, Header, MAX_RECORD_LEN, RestoreReport, VERSION,
+};
 use crate::organism::Organism;
 use embedded_storage::nor_flash::{NorFlash, NorFlashError, NorFlashErrorKind, ReadNorFlash};
 
@@ -156,14 +158,16 @@ impl SnapshotWriter {
             Phase::Erasing { next } => {
                 let erase = F::ERASE_SIZE as u32;
                 if erase == 0
-                    || self.layout.slot_len % erase != 0
+                    || !self.layout.slot_len.is_multiple_of(erase)
                     || F::WRITE_SIZE == 0
-                    || PAGE % F::WRITE_SIZE != 0
+                    || !PAGE.is_multiple_of(F::WRITE_SIZE)
                     || HEADER_LEN > PAGE
                 {
                     return Err(SnapshotError::BadLayout);
                 }
-                flash.erase(base + next, base + next + erase).map_err(flash_err)?;
+                flash
+                    .erase(base + next, base + next + erase)
+                    .map_err(flash_err)?;
                 let next = next + erase;
                 self.phase = if next >= self.layout.slot_len {
                     self.fingerprint = organism.config().schema.fingerprint();
@@ -205,7 +209,9 @@ impl SnapshotWriter {
                         d.update(&self.staged[..real]);
                     }
                     self.staged[real..n].fill(0xFF);
-                    flash.write(base + at, &self.staged[..n]).map_err(flash_err)?;
+                    flash
+                        .write(base + at, &self.staged[..n])
+                        .map_err(flash_err)?;
                     self.staged.copy_within(n..self.staged_len.max(n), 0);
                     self.staged_len = self.staged_len.saturating_sub(n);
                     self.body_written += real as u32;
@@ -249,7 +255,9 @@ impl<F: ReadNorFlash> BlobSource for SlotSource<'_, F> {
         } else {
             offset - HEADER_LEN as u32 + PAGE as u32
         };
-        self.flash.read(self.base + at, buf).map_err(|_| DecodeError::Read)
+        self.flash
+            .read(self.base + at, buf)
+            .map_err(|_| DecodeError::Read)
     }
 }
 
@@ -270,7 +278,11 @@ pub fn latest<F: ReadNorFlash>(flash: &mut F, layout: &SnapshotLayout) -> Option
     let h = headers(flash, layout);
     let seq = |i: usize| h[i].map(|h| h.sequence);
     match (seq(0), seq(1)) {
-        (Some(a), Some(b)) => Some(if b.wrapping_sub(a) as i32 > 0 { (1, b) } else { (0, a) }),
+        (Some(a), Some(b)) => Some(if b.wrapping_sub(a) as i32 > 0 {
+            (1, b)
+        } else {
+            (0, a)
+        }),
         (Some(a), None) => Some((0, a)),
         (None, Some(b)) => Some((1, b)),
         (None, None) => None,

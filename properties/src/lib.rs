@@ -57,8 +57,9 @@ pub fn hostile_frames() -> impl Strategy<Value = Vec<[i16; S]>> {
         // One extreme value everywhere, held.
         (extreme.clone(), 1usize..400).prop_map(|(v, n)| vec![[v; S]; n]),
         // Alternating between two values every tick.
-        (any::<i16>(), any::<i16>(), 1usize..400)
-            .prop_map(|(a, b, n)| (0..n).map(|i| [if i % 2 == 0 { a } else { b }; S]).collect()),
+        (any::<i16>(), any::<i16>(), 1usize..400).prop_map(|(a, b, n)| (0..n)
+            .map(|i| [if i % 2 == 0 { a } else { b }; S])
+            .collect()),
         // Per-channel extremes at random.
         prop::collection::vec(prop::array::uniform16(extreme), 1..400),
         // Anything.
@@ -68,7 +69,8 @@ pub fn hostile_frames() -> impl Strategy<Value = Vec<[i16; S]>> {
 
 /// Turns raw counts into numbered frames.
 pub fn frames(raw: &[[i16; S]]) -> impl Iterator<Item = SensorFrame<S>> + '_ {
-    raw.iter()
-        .enumerate()
-        .map(|(t, counts)| SensorFrame { tick: t as u32, counts: *counts })
+    raw.iter().enumerate().map(|(t, counts)| SensorFrame {
+        tick: t as u32,
+        counts: *counts,
+    })
 }

@@ -31,3 +31,14 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn the_organism_state_with_1024_contingencies_fits_48_kib() {
+    use std::io::Write;
+    let bytes = core::mem::size_of::<emergent_firmware::organism::Organism<16, 5, 1024>>();
+    let _ = writeln!(
+        std::io::stderr(),
+        "organism state (host, S = 16, A = 5, C = 1024): {bytes} bytes"
+    );
+    assert!(bytes <= 48 * 1024, "{bytes} bytes");
+}

@@ -94,7 +94,16 @@ fn blobs_with_a_valid_crc_but_malformed_records_are_refused() {
         let mut target = organism::<C>(1);
         let before = target.clone();
         let r = life_state::restore(&mut target, &mut &forged[..]);
-        assert!(matches!(r, Err(DecodeError::Malformed { .. } | DecodeError::DoesNotFit)), "{junk:#x}: {r:?}");
-        assert_eq!(target, before, "a refused blob leaves the organism untouched");
+        assert!(
+            matches!(
+                r,
+                Err(DecodeError::Malformed { .. } | DecodeError::DoesNotFit)
+            ),
+            "{junk:#x}: {r:?}"
+        );
+        assert_eq!(
+            target, before,
+            "a refused blob leaves the organism untouched"
+        );
     }
 }

@@ -56,8 +56,8 @@ proptest! {
             .collect();
         for f in &stream {
             let mut g = *f;
-            for old in 0..S {
-                g.counts[perm[old]] = f.counts[old];
+            for (old, new) in perm.iter().enumerate() {
+                g.counts[*new] = f.counts[old];
             }
             prop_assert_eq!(a.tick(f), b.tick(&g));
         }
@@ -87,8 +87,26 @@ proptest! {
 
 /// Words that would mean the core knows what a channel is.
 const CHANNEL_WORDS: &[&str] = &[
-    "battery", "volt", "dock", "charger", "bump", "light", "lamp", "rssi", "motor", "wheel",
-    "led", "photodiode", "distance", "tof", "imu", "gyro", "accel", "ina219", "mpu", "microphone",
+    "battery",
+    "volt",
+    "dock",
+    "charger",
+    "bump",
+    "light",
+    "lamp",
+    "rssi",
+    "motor",
+    "wheel",
+    "led",
+    "photodiode",
+    "distance",
+    "tof",
+    "imu",
+    "gyro",
+    "accel",
+    "ina219",
+    "mpu",
+    "microphone",
 ];
 
 #[test]
@@ -127,5 +145,9 @@ fn the_core_source_names_no_channel() {
         }
     }
     assert!(files.len() > 10, "the scan found the core's files");
-    assert!(offences.is_empty(), "the core names channels:\n{}", offences.join("\n"));
+    assert!(
+        offences.is_empty(),
+        "the core names channels:\n{}",
+        offences.join("\n")
+    );
 }

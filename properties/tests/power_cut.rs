@@ -23,7 +23,11 @@ struct Scene<const C: usize> {
     second: Life<S, A, C>,
 }
 
-fn run_to_end<const C: usize>(w: &mut SnapshotWriter, o: &Organism<S, A, C>, f: &mut RobotFlash) -> bool {
+fn run_to_end<const C: usize>(
+    w: &mut SnapshotWriter,
+    o: &Organism<S, A, C>,
+    f: &mut RobotFlash,
+) -> bool {
     for _ in 0..100_000 {
         match w.step(o, f) {
             Ok(Progress::Committed(_)) => return true,
@@ -44,14 +48,24 @@ fn scene<const C: usize>(slot_len: u32) -> Scene<C> {
     let mut flash = RobotFlash::new(2 * slot_len as usize).expect("flash");
     let mut writer = SnapshotWriter::new(layout, None);
     writer.begin();
-    assert!(run_to_end(&mut writer, &organism, &mut flash), "first snapshot commits");
+    assert!(
+        run_to_end(&mut writer, &organism, &mut flash),
+        "first snapshot commits"
+    );
     let first = organism.life().clone();
     for t in 400..600 {
         organism.tick(&plausible_frame(&cfg, t));
     }
     let second = organism.life().clone();
     assert_ne!(first, second);
-    Scene { organism, flash, writer, layout, first, second }
+    Scene {
+        organism,
+        flash,
+        writer,
+        layout,
+        first,
+        second,
+    }
 }
 
 /// Writes snapshot 2 under `cut`, powers back on, restores, and checks.
@@ -63,7 +77,8 @@ fn cut_and_restore<const C: usize>(s: &Scene<C>, cut: PowerCut) -> u32 {
     let _ = run_to_end(&mut writer, &s.organism, &mut flash);
     flash.power_on();
     let mut booted = organism::<C>(5);
-    let restored = restore_latest(&mut booted, &mut flash, &s.layout).expect("a snapshot survives every cut");
+    let restored =
+        restore_latest(&mut booted, &mut flash, &s.layout).expect("a snapshot survives every cut");
     let seq = restored.report.header.sequence;
     match seq {
         1 => assert_eq!(booted.life(), &s.first, "snapshot 1 restores exactly"),
@@ -97,7 +112,10 @@ fn a_cut_at_every_byte_and_operation_leaves_a_restorable_snapshot() {
         }
     }
     // Both outcomes really occur: old snapshot before the commit, new after.
-    assert!(seen[1] > 0 && seen[2] > 0, "{seen:?} over {bytes} bytes, {ops} operations");
+    assert!(
+        seen[1] > 0 && seen[2] > 0,
+        "{seen:?} over {bytes} bytes, {ops} operations"
+    );
 }
 
 proptest! {

@@ -60,12 +60,24 @@ fn main() {
     let mut out = std::io::stdout();
     let _ = writeln!(out, "running 1 test");
     if during == 0 {
-        let _ = writeln!(out, "test ticks_and_snapshot_encoding_never_allocate ... ok (5000 ticks, checksum {checksum})");
-        let _ = writeln!(out, "\ntest result: ok. 1 passed; 0 failed; 0 ignored; 0 measured; 0 filtered out");
+        let _ = writeln!(
+            out,
+            "test ticks_and_snapshot_encoding_never_allocate ... ok (5000 ticks, checksum {checksum})"
+        );
+        let _ = writeln!(
+            out,
+            "\ntest result: ok. 1 passed; 0 failed; 0 ignored; 0 measured; 0 filtered out"
+        );
     } else {
         let _ = writeln!(err, "{during} allocations during 5000 ticks");
-        let _ = writeln!(out, "test ticks_and_snapshot_encoding_never_allocate ... FAILED");
-        let _ = writeln!(out, "\ntest result: FAILED. 0 passed; 1 failed; 0 ignored; 0 measured; 0 filtered out");
+        let _ = writeln!(
+            out,
+            "test ticks_and_snapshot_encoding_never_allocate ... FAILED"
+        );
+        let _ = writeln!(
+            out,
+            "\ntest result: FAILED. 0 passed; 1 failed; 0 ignored; 0 measured; 0 filtered out"
+        );
         std::process::exit(101);
     }
 }

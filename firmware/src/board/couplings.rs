@@ -82,9 +82,14 @@ pub fn reference_couplings<const S: usize, const A: usize>(
             Fx::lit("-0.02"),
         )));
     }
-    add(ch(Reading::RfPower).map(|channel| Coupling::level(Variable::Social, Transform::Linear { channel })));
+    add(ch(Reading::RfPower)
+        .map(|channel| Coupling::level(Variable::Social, Transform::Linear { channel })));
     add(ch(Reading::Sound).map(|channel| {
-        Coupling::impulse(Variable::Arousal, Transform::Linear { channel }, Fx::lit("0.005"))
+        Coupling::impulse(
+            Variable::Arousal,
+            Transform::Linear { channel },
+            Fx::lit("0.005"),
+        )
     }));
     rows
 }

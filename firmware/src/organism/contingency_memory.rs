@@ -93,7 +93,11 @@ impl DecayTable {
 
     /// `strength · (1 − DECAY)^age`.
     pub fn decayed(&self, strength: u16, age: u32, fast: bool) -> u16 {
-        let age = if fast { age.saturating_mul(self.fast_factor) } else { age };
+        let age = if fast {
+            age.saturating_mul(self.fast_factor)
+        } else {
+            age
+        };
         if age >> DECAY_BITS != 0 {
             return 0;
         }
@@ -131,7 +135,10 @@ impl<const C: usize> Default for ContingencyMemory<C> {
 
 impl<const C: usize> ContingencyMemory<C> {
     const SETS: usize = {
-        assert!(C >= WAYS && C % WAYS == 0, "capacity must be a multiple of WAYS");
+        assert!(
+            C >= WAYS && C.is_multiple_of(WAYS),
+            "capacity must be a multiple of WAYS"
+        );
         assert!(C <= u16::MAX as usize, "slot indices are u16");
         C / WAYS
     };
@@ -318,7 +325,10 @@ mod tests {
         let mut m = ContingencyMemory::<64>::new();
         let d = table();
         let k = key(1, 2);
-        assert_eq!(m.observe(k, 0, 0, Fx::from_num(0.1), &d, false).novelty, ONE);
+        assert_eq!(
+            m.observe(k, 0, 0, Fx::from_num(0.1), &d, false).novelty,
+            ONE
+        );
         let second = m.observe(k, 0, 0, Fx::from_num(0.1), &d, false);
         // Before the second observation s = 0.1, so novelty = 0.9.
         assert!((second.novelty.to_num::<f64>() - 0.9).abs() < 1e-3);
@@ -367,8 +377,14 @@ mod tests {
         let d = table();
         let good = key(5, 1);
         let bad = key(6, 2);
-        let gs = m.observe(good, 0, 0, Fx::from_num(0.1), &d, false).slot.unwrap_or(0);
-        let bs = m.observe(bad, 0, 0, Fx::from_num(0.1), &d, false).slot.unwrap_or(0);
+        let gs = m
+            .observe(good, 0, 0, Fx::from_num(0.1), &d, false)
+            .slot
+            .unwrap_or(0);
+        let bs = m
+            .observe(bad, 0, 0, Fx::from_num(0.1), &d, false)
+            .slot
+            .unwrap_or(0);
         m.credit(gs, good, ONE, ONE, Fx::from_num(0.5));
         m.credit(bs, bad, ONE, -ONE, Fx::from_num(0.5));
         assert_eq!(m.best_action(7, 0, &d).map(|b| b.0), Some(5));

@@ -274,7 +274,11 @@ impl Coupling {
             Transform::Pain {
                 channel, threshold, ..
             } => {
-                let target = if now[at(channel)] > threshold { ONE } else { ZERO };
+                let target = if now[at(channel)] > threshold {
+                    ONE
+                } else {
+                    ZERO
+                };
                 *state = unit(*state + (target - *state) * k);
                 *state
             }
@@ -292,7 +296,10 @@ impl Coupling {
                         full,
                     } => {
                         let span = i32::from(full) - i32::from(empty);
-                        unit(ratio(i32::from(counts[at(channel)]) - i32::from(empty), span))
+                        unit(ratio(
+                            i32::from(counts[at(channel)]) - i32::from(empty),
+                            span,
+                        ))
                     }
                     ChargeSource::CoulombCount { capacity } => {
                         *state = unit(*state - ratio(i_raw, capacity.max(1)));

@@ -131,14 +131,24 @@ mod tests {
             let mut keys = [ContingencyKey::default(); 3];
             for (i, k) in keys.iter_mut().enumerate() {
                 k.sensor = i as u32 + 1;
-                let slot = m.observe(*k, 0, 0, Fx::from_num(0.1), &d, false).slot.unwrap_or(0);
+                let slot = m
+                    .observe(*k, 0, 0, Fx::from_num(0.1), &d, false)
+                    .slot
+                    .unwrap_or(0);
                 t.push(TraceEntry { slot, key: *k });
             }
             t.credit(&mut m, &TraceWeights::new(Fx::from_num(lambda)), ONE, ONE);
             let credit = |k: ContingencyKey| {
-                m.slots().iter().find(|e| e.key == k).map(|e| e.credit()).unwrap_or(ZERO)
+                m.slots()
+                    .iter()
+                    .find(|e| e.key == k)
+                    .map(|e| e.credit())
+                    .unwrap_or(ZERO)
             };
-            assert!(credit(keys[2]) > Fx::from_num(0.99), "newest gets full credit");
+            assert!(
+                credit(keys[2]) > Fx::from_num(0.99),
+                "newest gets full credit"
+            );
             assert_eq!(credit(keys[0]) > ZERO, expect_old_credited, "λ = {lambda}");
             if expect_old_credited {
                 assert!(credit(keys[0]) < credit(keys[1]));

@@ -7,9 +7,9 @@
 //!    this tick's sensor delta ([`contingency_memory`]), credit traced back
 //!    over recent contingencies ([`eligibility_traces`]), place values
 //!    propagated across transitions ([`spatial_memory`]);
-//! 5. act: `a = clamp(ρ·a' + (1−ρ)·drift + fuzz·√(1−ρ²)·ε + contingency bias
-//!    + spatial bias)` per actuator, then range, safety envelope and rate
-//!    limit.
+//! 5. act: per actuator, `a = clamp(ρ·a' + (1−ρ)·drift + fuzz·√(1−ρ²)·ε +
+//!    contingency bias + spatial bias)`, then range, safety envelope and
+//!    rate limit.
 //!
 //! What it must not know: what any channel means. It reads indices,
 //! descriptors and the coupling table; it never reads a channel name.
@@ -249,7 +249,10 @@ impl<const S: usize, const A: usize, const C: usize> Default for Organism<S, A, 
 impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
     const CHECKED: () = {
         assert!(S <= 32, "channel masks are u32");
-        assert!(A <= action_code::MAX_CODED_ACTUATORS, "action codes fit u16");
+        assert!(
+            A <= action_code::MAX_CODED_ACTUATORS,
+            "action codes fit u16"
+        );
     };
 
     /// An unconfigured organism with no channels.
@@ -285,7 +288,12 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
         for (state, c) in self.life.coupling_state.iter_mut().zip(&config.couplings) {
             *state = c.initial_state();
         }
-        for (count, a) in self.life.previous_counts.iter_mut().zip(&config.schema.actuators) {
+        for (count, a) in self
+            .life
+            .previous_counts
+            .iter_mut()
+            .zip(&config.schema.actuators)
+        {
             *count = centre(a.min, a.max).clamp(a.safe_min, a.safe_max);
         }
         self.last = TickTrace::default();
@@ -348,7 +356,10 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
                 frame.counts[i].clamp(ch.min, ch.max)
             };
             counts[i] = raw;
-            now[i] = unit(ratio(i32::from(raw) - i32::from(ch.min), i32::from(ch.max) - i32::from(ch.min)));
+            now[i] = unit(ratio(
+                i32::from(raw) - i32::from(ch.min),
+                i32::from(ch.max) - i32::from(ch.min),
+            ));
             if life.age == 0 {
                 life.previous[i] = now[i];
                 life.slow[i] = now[i];
@@ -368,7 +379,13 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
         };
         for (row, c) in cfg.couplings.iter().enumerate() {
             let state = &mut life.coupling_state[row];
-            let v = c.contribution(&now[..n], &life.previous[..n], &counts[..n], state, d.coupling_gain[row]);
+            let v = c.contribution(
+                &now[..n],
+                &life.previous[..n],
+                &counts[..n],
+                state,
+                d.coupling_gain[row],
+            );
             if ab.energy_decoupled && c.target == Variable::Energy {
                 continue;
             }
@@ -385,8 +402,8 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
         // 3. Observe the contingency last tick's action change led to.
         let mut sensor_delta = KeySum::default();
         let mut moved = 0u32;
-        for i in 0..n {
-            let q = action_code::quantise(now[i] - life.previous[i], p.delta_deadband);
+        for (i, (x, before)) in now[..n].iter().zip(&life.previous[..n]).enumerate() {
+            let q = action_code::quantise(*x - *before, p.delta_deadband);
             if q != 0 {
                 sensor_delta.add(d.descriptor[i], i32::from(q));
                 moved |= 1 << i;
@@ -400,10 +417,15 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
         let frozen = ab.frozen_contingencies;
         input.novelty = ONE;
         if life.age > 0 {
-            let obs = life.memory.observe(observed, moved, life.age, p.learn, &d.decay, frozen);
+            let obs = life
+                .memory
+                .observe(observed, moved, life.age, p.learn, &d.decay, frozen);
             input.novelty = obs.novelty;
             if let Some(slot) = obs.slot {
-                life.traces.push(TraceEntry { slot, key: observed });
+                life.traces.push(TraceEntry {
+                    slot,
+                    key: observed,
+                });
             }
         }
 
@@ -429,7 +451,8 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
         if !frozen && life.age > 0 {
             let full = p.credit_full_scale.max(Fx::DELTA);
             let target = (improvement / full).clamp(-ONE, ONE);
-            life.traces.credit(&mut life.memory, &d.traces, target, p.credit_rate);
+            life.traces
+                .credit(&mut life.memory, &d.traces, target, p.credit_rate);
         }
 
         // 6. Place.
@@ -460,13 +483,23 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
             action_deadband: p.action_deadband,
         };
         let na = cfg.schema.actuators.len();
-        let cell = life.spatial.step(place_key, life.age, improvement, &previous_action[..na], &td);
+        let cell = life.spatial.step(
+            place_key,
+            life.age,
+            improvement,
+            &previous_action[..na],
+            &td,
+        );
         let dominant = drives.dominant().map_or(0, |v| v as u32 + 1);
         let context = keys::mix32(place_key ^ (dominant << 28)) as u16;
 
         // 7. Act.
         let fuzz = drives.fuzz(p.noise_floor, p.noise_ceiling);
-        let noise = if ab.no_noise { ZERO } else { fuzz * d.innovation };
+        let noise = if ab.no_noise {
+            ZERO
+        } else {
+            fuzz * d.innovation
+        };
         let rho = p.persistence.clamp(ZERO, ONE);
         let contingency = life.memory.best_action(context, life.age, &d.decay);
         let spatial = life.spatial.best_action();
@@ -488,7 +521,8 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
             let limit = i32::from(ch.rate_limit);
             let count = wanted
                 .clamp(prev - limit, prev + limit)
-                .clamp(i32::from(ch.safe_min), i32::from(ch.safe_max)) as i16;
+                .clamp(i32::from(ch.safe_min), i32::from(ch.safe_max))
+                as i16;
             out.counts[i] = count;
             let issued = normalise(count, ch.min, ch.max);
             code_signs[i] = action_code::quantise(issued - before, p.delta_deadband);
@@ -610,7 +644,12 @@ pub(crate) mod tests {
         let wave = ((t * 37) % 200) as i16;
         SensorFrame {
             tick: t,
-            counts: [300 - wave, 3900 - (t / 10) as i16 % 400, i16::from(t % 97 == 0), 1000 + wave * 10],
+            counts: [
+                300 - wave,
+                3900 - (t / 10) as i16 % 400,
+                i16::from(t.is_multiple_of(97)),
+                1000 + wave * 10,
+            ],
         }
     }
 
@@ -693,7 +732,10 @@ pub(crate) mod tests {
             o.tick(&f);
         }
         let fed = o.life().physiology.get(Variable::Energy);
-        assert!(hungry < Fx::lit("0.5") && fed > Fx::lit("0.9"), "{hungry} → {fed}");
+        assert!(
+            hungry < Fx::lit("0.5") && fed > Fx::lit("0.9"),
+            "{hungry} → {fed}"
+        );
     }
 
     #[test]
@@ -715,6 +757,10 @@ pub(crate) mod tests {
         for t in 0..300 {
             twin.tick(&frame(t));
         }
-        assert_eq!(o.life().previous_counts, twin.life().previous_counts, "no noise: the seed no longer matters");
+        assert_eq!(
+            o.life().previous_counts,
+            twin.life().previous_counts,
+            "no noise: the seed no longer matters"
+        );
     }
 }

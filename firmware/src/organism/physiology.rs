@@ -33,7 +33,15 @@ pub struct Physiology {
 impl Physiology {
     /// A newborn: half fed, rested, safe, calm, curious, not bored.
     pub const NEWBORN: Self = Self {
-        values: [Fx::lit("0.5"), ZERO, ONE, Fx::lit("0.2"), ONE, ZERO, Fx::lit("0.5")],
+        values: [
+            Fx::lit("0.5"),
+            ZERO,
+            ONE,
+            Fx::lit("0.2"),
+            ONE,
+            ZERO,
+            Fx::lit("0.5"),
+        ],
     };
 }
 
@@ -94,7 +102,12 @@ pub struct PhysiologyRates {
 
 impl Physiology {
     /// One tick of the equations in the module doc.
-    pub fn update(&mut self, input: &PhysiologyInputs, gains: &PhysiologyGains, rates: &PhysiologyRates) {
+    pub fn update(
+        &mut self,
+        input: &PhysiologyInputs,
+        gains: &PhysiologyGains,
+        rates: &PhysiologyRates,
+    ) {
         use Variable::*;
         let v = &mut self.values;
         let relax = |x: Fx, i: usize| {
@@ -127,7 +140,11 @@ impl Physiology {
                 }
                 Social => -rates.social_decay,
             };
-            next[i] = unit(x.saturating_add(relax(x, i)).saturating_add(input.impulse[i]).saturating_add(intrinsic));
+            next[i] = unit(
+                x.saturating_add(relax(x, i))
+                    .saturating_add(input.impulse[i])
+                    .saturating_add(intrinsic),
+            );
         }
         *v = next;
     }

@@ -125,7 +125,8 @@ impl<const A: usize> SpatialMemory<A> {
                 continue;
             }
             let empty = c.visits == 0;
-            let better = victim.is_none_or(|(_, ve, vl)| (empty && !ve) || (empty == ve && c.last_visit < vl));
+            let better = victim
+                .is_none_or(|(_, ve, vl)| (empty && !ve) || (empty == ve && c.last_visit < vl));
             if better {
                 victim = Some((i, empty, c.last_visit));
             }
@@ -254,7 +255,12 @@ mod tests {
             m.step(3, t + 2, Fx::from_num(0.5), &fwd, &td());
             m.step(9, t + 3, ZERO, &fwd, &td()); // leave c so its dwell is learnt
         }
-        let value = |k: u32| m.cells.iter().find(|c| c.key == k).map_or(ZERO, |c| c.value);
+        let value = |k: u32| {
+            m.cells
+                .iter()
+                .find(|c| c.key == k)
+                .map_or(ZERO, |c| c.value)
+        };
         assert!(value(3) > value(2), "c {} > b {}", value(3), value(2));
         assert!(value(2) > value(1), "b {} > a {}", value(2), value(1));
         assert!(value(1) > ZERO, "value reached the start");

@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Formatting, lints, the README's test command, and the bare-metal image.
+set -euo pipefail
+
+echo "::: fmt"
+cargo fmt --all -- --check
+
+echo "::: clippy"
+cargo clippy --workspace --all-targets -- -D warnings
+
+echo "::: tests (the README's test command, with every external tool required)"
+RIG_REQUIRE_TOOLS=1 cargo test --workspace
+
+echo "::: firmware for the ESP32-C3 target (no std may leak in)"
+cargo build -p emergent-firmware -p emergent-station --release --target riscv32imc-unknown-none-elf
+
+ci/rv32-image.sh
