@@ -38,7 +38,11 @@ fn docked() -> World {
     let d = cfg.dock.pose;
     let mut w = world();
     let yaw = d.yaw_deg.to_radians();
-    let start = emergent_twin::world::PlanarPose::new(d.x_m + 0.5 * yaw.cos(), d.y_m + 0.5 * yaw.sin(), d.yaw_deg + 180.0);
+    let start = emergent_twin::world::PlanarPose::new(
+        d.x_m + 0.5 * yaw.cos(),
+        d.y_m + 0.5 * yaw.sin(),
+        d.yaw_deg + 180.0,
+    );
     if let Err(e) = w.teleport_robot(start) {
         panic!("{e}");
     }
@@ -86,7 +90,7 @@ fn bench(c: &mut Criterion) {
     c.bench_function("twin/substep_240hz", |b| {
         b.iter(|| {
             tick = tick.wrapping_add(1);
-            if tick % SUBSTEPS_PER_PERIOD == 0 {
+            if tick.is_multiple_of(SUBSTEPS_PER_PERIOD) {
                 wander(&mut w, tick / SUBSTEPS_PER_PERIOD);
             }
             black_box(w.step(1))
@@ -106,7 +110,9 @@ fn bench(c: &mut Criterion) {
 
     let mut w = world();
     w.step(SUBSTEPS_PER_PERIOD);
-    c.bench_function("twin/sensor_frame", |b| b.iter(|| black_box(w.sense().values.len())));
+    c.bench_function("twin/sensor_frame", |b| {
+        b.iter(|| black_box(w.sense().values.len()))
+    });
 
     let mut w = docked();
     c.bench_function("twin/control_period_docked", |b| {
