@@ -9,6 +9,7 @@
 //! Invariants: the floor's top surface is z = 0; obstacle ids are unique; every
 //! obstacle is a fixed body of its own, so moving one never disturbs another.
 
+use super::detmath as dm;
 use rapier3d::prelude::*;
 
 use super::config::{
@@ -219,8 +220,9 @@ impl Arena {
         if hour <= d.sunrise_hour || hour >= d.sunset_hour {
             0.0
         } else {
-            (core::f32::consts::PI * (hour - d.sunrise_hour) / (d.sunset_hour - d.sunrise_hour))
-                .sin()
+            dm::sin(
+                core::f32::consts::PI * (hour - d.sunrise_hour) / (d.sunset_hour - d.sunrise_hour),
+            )
         }
     }
 

@@ -21,6 +21,7 @@
 //! Invariants: all colliders are fixed cuboids or cylinders in [`GROUP_STATIC`];
 //! building never panics for a validated config.
 
+use super::detmath as dm;
 use rapier3d::prelude::*;
 
 use super::config::{DockConfig, PlanarPose};
@@ -45,8 +46,8 @@ impl DockFrame {
         let yaw = pose.yaw_deg.to_radians();
         Self {
             origin: Vector::new(pose.x_m, pose.y_m, 0.0),
-            axis: Vector::new(yaw.cos(), yaw.sin(), 0.0),
-            left: Vector::new(-yaw.sin(), yaw.cos(), 0.0),
+            axis: Vector::new(dm::cos(yaw), dm::sin(yaw), 0.0),
+            left: Vector::new(-dm::sin(yaw), dm::cos(yaw), 0.0),
             yaw_rad: yaw,
         }
     }
@@ -140,7 +141,7 @@ impl DockGeometry {
                     0.5 * (a.1 + b.1) - inner.1 * 0.5 * t,
                 );
                 let centre = f.point(mid.0, mid.1, 0.5 * hw);
-                let pose = f.pose(centre, dy.atan2(dx));
+                let pose = f.pose(centre, dm::atan2(dy, dx));
                 let h = world.insert_collider(
                     ColliderBuilder::cuboid(0.5 * len + 0.5 * t, 0.5 * t, 0.5 * hw)
                         .position(pose)
@@ -155,12 +156,12 @@ impl DockGeometry {
         // V-back, tangent to a centred chassis at ±phi from the nose (-x).
         let phi = cfg.v_back_contact_deg.to_radians();
         let half_throat = 0.5 * cfg.throat_width_m;
-        let apex = (-r / phi.cos(), 0.0);
+        let apex = (-r / dm::cos(phi), 0.0);
         for side in [1.0f32, -1.0] {
-            let tangent = (-r * phi.cos(), side * r * phi.sin());
-            let inner = (phi.cos(), -side * phi.sin());
-            let along = (phi.sin(), side * phi.cos());
-            let s_out = (half_throat - r * phi.sin()) / phi.cos();
+            let tangent = (-r * dm::cos(phi), side * r * dm::sin(phi));
+            let inner = (dm::cos(phi), -side * dm::sin(phi));
+            let along = (dm::sin(phi), side * dm::cos(phi));
+            let s_out = (half_throat - r * dm::sin(phi)) / dm::cos(phi);
             let end = (tangent.0 + along.0 * s_out, tangent.1 + along.1 * s_out);
             wall(apex, end, inner, world);
             // Pocket side wall from the V's end to the throat.
@@ -174,21 +175,26 @@ impl DockGeometry {
             }
             // Funnel wall.
             let alpha = cfg.funnel_half_angle_deg.to_radians();
-            let funnel_len = (0.5 * cfg.mouth_width_m - half_throat) / alpha.tan();
+            let funnel_len = (0.5 * cfg.mouth_width_m - half_throat) / dm::tan(alpha);
             let throat = (cfg.pocket_length_m, side * half_throat);
             let mouth = (throat.0 + funnel_len, side * 0.5 * cfg.mouth_width_m);
-            wall(throat, mouth, (alpha.sin(), -side * alpha.cos()), world);
+            wall(
+                throat,
+                mouth,
+                (dm::sin(alpha), -side * dm::cos(alpha)),
+                world,
+            );
             // Chamfer: a flared tip.
             let beta = alpha + cfg.chamfer_flare_deg.to_radians();
             let tip = (
-                mouth.0 + beta.cos() * cfg.chamfer_length_m,
-                mouth.1 + side * beta.sin() * cfg.chamfer_length_m,
+                mouth.0 + dm::cos(beta) * cfg.chamfer_length_m,
+                mouth.1 + side * dm::sin(beta) * cfg.chamfer_length_m,
             );
-            wall(mouth, tip, (beta.sin(), -side * beta.cos()), world);
+            wall(mouth, tip, (dm::sin(beta), -side * dm::cos(beta)), world);
         }
 
         let alpha = cfg.funnel_half_angle_deg.to_radians();
-        let funnel_len = (0.5 * cfg.mouth_width_m - half_throat) / alpha.tan();
+        let funnel_len = (0.5 * cfg.mouth_width_m - half_throat) / dm::tan(alpha);
         let back_x = apex.0 - 0.03;
         // Raised pocket floor and ramp.
         if h_floor > 0.0 {
@@ -203,11 +209,11 @@ impl DockGeometry {
                     Some(ground),
                 ),
             );
-            let slope = (h_floor / cfg.ramp_length_m).atan();
+            let slope = dm::atan(h_floor / cfg.ramp_length_m);
             let th = 0.004;
             let half_len = 0.5 * (cfg.ramp_length_m * cfg.ramp_length_m + h_floor * h_floor).sqrt();
             // Top face centre, then half a thickness down along the face normal.
-            let normal = f.dir(slope.sin(), 0.0, slope.cos());
+            let normal = f.dir(dm::sin(slope), 0.0, dm::cos(slope));
             let top = f.point(
                 cfg.pocket_length_m + 0.5 * cfg.ramp_length_m,
                 0.0,
@@ -248,8 +254,8 @@ impl DockGeometry {
         let z_pin = h_floor + pad_height_m;
         let reach = cfg.pins.travel_m + 0.004;
         let pin = |side: f32| {
-            let surface = (-r * theta.cos(), side * r * theta.sin());
-            let axis = (theta.cos(), -side * theta.sin());
+            let surface = (-r * dm::cos(theta), side * r * dm::sin(theta));
+            let axis = (dm::cos(theta), -side * dm::sin(theta));
             let tip = (
                 surface.0 + axis.0 * cfg.pins.nominal_compression_m,
                 surface.1 + axis.1 * cfg.pins.nominal_compression_m,

@@ -19,6 +19,7 @@
 
 pub mod arena;
 pub mod config;
+pub mod detmath;
 pub mod dock;
 pub mod error;
 pub mod noise;

@@ -11,6 +11,7 @@
 //! reads a clock, the OS entropy pool or std's randomised `Hasher`; the spatial
 //! field is a pure function of (seed, position).
 
+use super::detmath as dm;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rand_xoshiro::rand_core::{Rng, SeedableRng};
 
@@ -106,7 +107,7 @@ impl NoiseStream {
     pub fn gaussian(&mut self) -> f32 {
         let u1 = self.uniform().max(1.0e-7);
         let u2 = self.uniform();
-        (-2.0 * u1.ln()).sqrt() * (core::f32::consts::TAU * u2).cos()
+        (-2.0 * dm::ln(u1)).sqrt() * dm::cos(core::f32::consts::TAU * u2)
     }
 
     /// Normal sample with standard deviation `sigma`.
@@ -154,7 +155,7 @@ impl CorrelatedField {
         let b = mix64(a ^ 0x9e37_79b9_7f4a_7c15);
         let u1 = ((a >> 40) as f32 / (1u64 << 24) as f32).max(1.0e-7);
         let u2 = (b >> 40) as f32 / (1u64 << 24) as f32;
-        (-2.0 * u1.ln()).sqrt() * (core::f32::consts::TAU * u2).cos()
+        (-2.0 * dm::ln(u1)).sqrt() * dm::cos(core::f32::consts::TAU * u2)
     }
 
     /// Field value at a floor position.

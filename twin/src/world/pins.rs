@@ -18,6 +18,7 @@
 //! Invariants: no contact without compression; force is never negative (a spring
 //! pushes, never pulls); resistance is finite and positive whenever `electrical`.
 
+use super::detmath as dm;
 use rapier3d::prelude::*;
 
 use crate::charger::{ContactPolarity, DockContact};
@@ -85,7 +86,7 @@ impl DockSprings {
     /// Which pad (if any) a world point on the shell lies on.
     fn pad_at(&self, chassis: &Pose, body_height_m: f32, world_point: Vector) -> Option<Pad> {
         let local = chassis.inverse_transform_point(world_point);
-        let angle_deg = local.y.atan2(local.x).to_degrees();
+        let angle_deg = dm::atan2(local.y, local.x).to_degrees();
         // Pad band height is measured from the surface the robot stands on, i.e. in
         // the chassis frame, so a robot on the raised pocket floor still lines up.
         let height = local.z + body_height_m;

@@ -13,6 +13,7 @@
 //! is positive when the wheel drives the robot forward; user forces are cleared
 //! and re-applied every substep, so nothing leaks from one substep into the next.
 
+use super::detmath as dm;
 use rapier3d::prelude::*;
 
 use super::config::{PlanarPose, RobotConfig};
@@ -161,7 +162,7 @@ impl RobotBody {
             body_height_m: body_z,
             wheel_radius_m: cfg.wheel_radius_m,
             wheel_anchor,
-            bumper_cos_half_arc: cfg.bumper.half_arc_deg.to_radians().cos(),
+            bumper_cos_half_arc: dm::cos(cfg.bumper.half_arc_deg.to_radians()),
         }
     }
 
@@ -179,7 +180,7 @@ impl RobotBody {
         PlanarPose::new(
             p.translation.x,
             p.translation.y,
-            fwd.y.atan2(fwd.x).to_degrees(),
+            dm::atan2(fwd.y, fwd.x).to_degrees(),
         )
     }
 

@@ -10,6 +10,7 @@
 //!
 //! Must not know: demodulation or codes. Invariant: readings ≥ 0, one per beam.
 
+use crate::world::detmath as dm;
 use rapier3d::prelude::*;
 
 use super::SenseContext;
@@ -29,7 +30,7 @@ pub(super) fn beam_gain(b: &BeamConfig, beta_deg: f32) -> f32 {
     } else if off >= b.edge_deg {
         0.0
     } else {
-        let c = (0.5 * core::f32::consts::PI * off / b.edge_deg).cos();
+        let c = dm::cos(0.5 * core::f32::consts::PI * off / b.edge_deg);
         c * c
     }
 }
@@ -53,9 +54,9 @@ impl BeaconReceiver {
         let d = src - at;
         let dist2 = d.length_squared().max(1.0e-4);
         let cos_inc = normal.dot(d) / dist2.sqrt();
-        let in_fov = cos_inc > self.p.half_fov_deg.to_radians().cos();
+        let in_fov = cos_inc > dm::cos(self.p.half_fov_deg.to_radians());
         let rel = ctx.dock.frame.local(at) - ctx.dock.frame.local(src);
-        let beta_deg = rel.y.atan2(rel.x).to_degrees();
+        let beta_deg = dm::atan2(rel.y, rel.x).to_degrees();
         let visible =
             in_fov && rel.x > 0.0 && ctx.emission.beams_level > 0.0 && ctx.line_of_sight(at, src);
         for b in &ctx.lures.beams {

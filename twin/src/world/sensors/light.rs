@@ -10,6 +10,7 @@
 //!
 //! Must not know: ADC gain. Invariant: reading ≥ 0.
 
+use crate::world::detmath as dm;
 use rapier3d::prelude::*;
 
 use super::SenseContext;
@@ -62,7 +63,7 @@ impl LightSensor {
             let src = Vector::new(c.x_m, c.y_m, c.z_m);
             if c.kind == LightKind::Window {
                 let yaw = c.facing_yaw_deg.to_radians();
-                let facing = Vector::new(yaw.cos(), yaw.sin(), 0.0);
+                let facing = Vector::new(dm::cos(yaw), dm::sin(yaw), 0.0);
                 let to_sensor = (at - src).normalize_or_zero();
                 cd *= facing.dot(to_sensor).max(0.0);
             }

@@ -12,6 +12,7 @@
 
 use super::SenseContext;
 use crate::world::config::MountPose;
+use crate::world::detmath as dm;
 use crate::world::noise::{CorrelatedField, NoiseStream, derive_seed};
 
 /// Receiver sensitivity floor, dBm.
@@ -61,7 +62,7 @@ impl Rssi {
         };
         let rssi = l.rf_tx_power_dbm + ctx.emission.rf_power_offset_db + gain
             - l.rf_loss_at_1m_db
-            - 10.0 * l.rf_path_loss_exponent * dist.log10()
+            - 10.0 * l.rf_path_loss_exponent * dm::log10(dist)
             + shadow
             + ctx.noise(s, l.rf_fading_sigma_db)
             - blocked;

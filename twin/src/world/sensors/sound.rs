@@ -11,6 +11,7 @@
 
 use super::SenseContext;
 use crate::world::config::{MicParams, MountPose};
+use crate::world::detmath as dm;
 use crate::world::noise::NoiseStream;
 
 /// Duration of one relay click, seconds.
@@ -22,7 +23,7 @@ pub(super) struct Microphone {
 }
 
 fn power(db: f32) -> f32 {
-    10f32.powf(0.1 * db)
+    dm::powf(10.0, 0.1 * db)
 }
 
 impl Microphone {
@@ -38,7 +39,7 @@ impl Microphone {
     ) -> f32 {
         let at = ctx.mount_pose(mount).translation;
         let d = (at - ctx.dock.hum_source).length().max(0.05);
-        let spread = 20.0 * d.log10();
+        let spread = 20.0 * dm::log10(d);
         let mut p = power(ctx.background_db_spl);
         if ctx.emission.hum {
             p += power(ctx.lures.hum_db_spl_at_1m - spread);
@@ -51,6 +52,6 @@ impl Microphone {
         if motor_a > 0.0 {
             p += power(self.p.motor_noise_db_spl_at_1a) * motor_a * motor_a;
         }
-        10.0 * p.log10() + ctx.noise(s, self.p.fluctuation_db)
+        10.0 * dm::log10(p) + ctx.noise(s, self.p.fluctuation_db)
     }
 }

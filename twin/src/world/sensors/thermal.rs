@@ -10,6 +10,7 @@
 
 use super::SenseContext;
 use crate::world::config::{McuTemperatureParams, MountPose, TemperatureParams};
+use crate::world::detmath as dm;
 use crate::world::noise::NoiseStream;
 
 #[derive(Debug, Clone)]
@@ -19,7 +20,7 @@ pub(super) struct AirTemperature {
 
 /// Air temperature at a point without the robot's own heating, °C.
 pub fn local_air_c(ambient_c: f32, warmth_c: f32, warmth_radius_m: f32, dist_m: f32) -> f32 {
-    ambient_c + warmth_c * (-dist_m / warmth_radius_m).exp()
+    ambient_c + warmth_c * dm::exp(-dist_m / warmth_radius_m)
 }
 
 impl AirTemperature {
