@@ -71,6 +71,19 @@ pub struct StepReport {
 }
 
 /// The simulated world.
+///
+/// ```
+/// use emergent_twin::world::{ActuatorCommand, World, WorldConfig};
+///
+/// let mut world = World::new(WorldConfig::default(), 42)?;
+/// world.set_actuators(ActuatorCommand { left_duty: 0.5, right_duty: 0.5, led_level: 0.0 })?;
+/// world.step(8); // one 1/30 s control period at 240 Hz
+/// let values = world.sense().values.len();
+/// assert_eq!(values, world.channels().len());
+/// let truth = world.ground_truth(); // for observers, never for the firmware
+/// assert!(truth.soc > 0.0 && truth.rail_on);
+/// # Ok::<(), emergent_twin::world::WorldError>(())
+/// ```
 pub struct World {
     cfg: WorldConfig,
     seed: u64,
