@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Links the bare-metal RV32 organism image (no global allocator), prints its
-# size and the organism's static, and runs it once in QEMU `virt`.
+# size and the organism's static, runs it in QEMU `virt`, and checks that
+# the host lives the same life bit for bit.
 set -euo pipefail
 
 cargo build -p emergent-qemu --release --target riscv32imc-unknown-none-elf
@@ -21,3 +22,8 @@ out=$(timeout 120 qemu-system-riscv32 -machine virt -nographic -bios none -kerne
   -icount shift=0 -monitor none -serial stdio)
 echo "$out"
 echo "$out" | grep -q "emergent-qemu: 2000 ticks, action checksum" || { echo "the image did not report its run" >&2; exit 1; }
+
+echo "::: the same life on the host"
+host=$(cargo run -q -p emergent-qemu --release)
+echo "$host"
+[ "$(echo "$out" | tr -d '\r')" = "$host" ] || { echo "RV32 and host actions differ" >&2; exit 1; }

@@ -3,16 +3,9 @@
 //! static's single borrow).
 
 use core::fmt::Write;
-use emergent_firmware::board::couplings::reference_config;
-use emergent_firmware::board::reference::{ACTUATORS, SENSORS};
-use emergent_firmware::frame::SensorFrame;
-use emergent_firmware::organism::Organism;
 use panic_halt as _;
 
-/// Ticks of the synthetic life.
-const TICKS: u32 = 2000;
-
-type Body = Organism<SENSORS, ACTUATORS, 1024>;
+use crate::synthetic_life::{self, Body, TICKS};
 
 /// The organism, placed by the linker: never moved through the stack.
 static mut ORGANISM: Body = Body::new();
@@ -41,31 +34,16 @@ fn main() -> ! {
     #[allow(unsafe_code)]
     let organism: &mut Body = unsafe { &mut *core::ptr::addr_of_mut!(ORGANISM) };
     let mut out = Uart;
-    match reference_config::<SENSORS, ACTUATORS>(1) {
-        Ok(cfg) if organism.configure(&cfg).is_ok() => {
-            let mut checksum: i32 = 0;
-            for t in 0..TICKS {
-                let mut frame = SensorFrame::zeroed(t);
-                for (i, c) in frame.counts.iter_mut().enumerate() {
-                    *c = ((t as i32 * (7 + i as i32)) % 1000) as i16;
-                }
-                let action = organism.tick(&frame);
-                for c in action.counts {
-                    checksum = checksum.wrapping_mul(31).wrapping_add(i32::from(c));
-                }
-            }
-            let _ = writeln!(
-                out,
-                "emergent-qemu: {TICKS} ticks, action checksum {checksum:08x}"
-            );
-        }
-        _ => {
-            let _ = writeln!(
-                out,
-                "emergent-qemu: the reference configuration was refused"
-            );
-        }
-    }
+    let _ = match synthetic_life::live(organism) {
+        Some(sum) => writeln!(
+            out,
+            "emergent-qemu: {TICKS} ticks, action checksum {sum:08x}"
+        ),
+        None => writeln!(
+            out,
+            "emergent-qemu: the reference configuration was refused"
+        ),
+    };
     power_off()
 }
 
