@@ -66,6 +66,43 @@ fn a_docked_robot_stays_on_the_pins_when_its_motors_stop() {
     w.step(240 * 3);
     let t = w.ground_truth();
     assert!(t.circuit_closed, "lost contact at rest: {:?}", t.pins);
+    // It climbed the ramp: its body stands on the raised pocket floor.
+    let cfg = WorldConfig::default();
+    let level = cfg.robot.ground_clearance_m + 0.5 * cfg.robot.chassis_height_m;
+    assert!(
+        t.height_m > level + 0.8 * cfg.dock.ramp_height_m,
+        "height {} vs level {level}",
+        t.height_m
+    );
+}
+
+#[test]
+fn a_gentle_push_centres_an_off_centre_robot_in_the_pocket() {
+    // Law: in a V-back the two wall normals pass through a round chassis' centre;
+    // their lateral components cancel only on the bisector, so a forward push
+    // slides the body onto the dock axis.
+    let cfg = WorldConfig::default();
+    for (y_m, yaw_deg) in [(0.012f32, 0.0f32), (-0.012, 8.0), (0.008, -8.0)] {
+        let mut w = world(cfg.clone(), 4);
+        let mut pose = on_axis(&cfg, 0.05, y_m);
+        pose.yaw_deg += yaw_deg;
+        if let Err(e) = w.teleport_robot(pose) {
+            panic!("{e}");
+        }
+        drive(&mut w, 0.5, 0.5);
+        w.step(240 * 3);
+        let t = w.ground_truth();
+        assert!(
+            t.dock_frame_position_m[1].abs() < 0.002,
+            "not centred from y={y_m}: {:?}",
+            t.dock_frame_position_m
+        );
+        assert!(
+            t.circuit_closed,
+            "no contact from y={y_m}, yaw {yaw_deg}: {:?}",
+            t.pins
+        );
+    }
 }
 
 #[test]

@@ -16,7 +16,7 @@ use super::config::{
     ArenaConfig, DayCycleConfig, LightConfig, LightKind, ObstacleConfig, ObstacleShape, PlanarPose,
 };
 use super::error::WorldError;
-use super::robot::{GROUP_STATIC, planar_to_pose, upright};
+use super::robot::{GROUP_STATIC, floor_groups, planar_to_pose, upright};
 
 /// A placed obstacle.
 #[derive(Debug, Clone)]
@@ -62,7 +62,7 @@ impl Arena {
             ColliderBuilder::cuboid(hx + 0.2, hy + 0.2, floor_th)
                 .translation(Vector::new(0.0, 0.0, -floor_th))
                 .friction(cfg.floor_friction)
-                .collision_groups(static_groups()),
+                .collision_groups(floor_groups()),
             Some(ground),
         );
         let t = 0.05;

@@ -25,7 +25,7 @@ use super::detmath as dm;
 use rapier3d::prelude::*;
 
 use super::config::{DockConfig, PlanarPose};
-use super::robot::{GROUP_STATIC, upright};
+use super::robot::{GROUP_STATIC, floor_groups, upright};
 
 /// A planar rigid transform from the dock frame to the world.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -128,7 +128,9 @@ impl DockGeometry {
         let friction = cfg.wall_friction;
 
         // A wall whose inner face runs from a to b (dock frame, 2-D), solid on the
-        // side opposite `inner` (a unit normal pointing into the dock).
+        // side opposite `inner` (a unit normal pointing into the dock). Faces end
+        // exactly at their corners: extending them would poke a ledge into the
+        // pocket at the throat, where the inner surface turns outward.
         let mut wall =
             |a: (f32, f32), b: (f32, f32), inner: (f32, f32), world: &mut PhysicsWorld| {
                 let (dx, dy) = (b.0 - a.0, b.1 - a.1);
@@ -143,7 +145,7 @@ impl DockGeometry {
                 let centre = f.point(mid.0, mid.1, 0.5 * hw);
                 let pose = f.pose(centre, dm::atan2(dy, dx));
                 let h = world.insert_collider(
-                    ColliderBuilder::cuboid(0.5 * len + 0.5 * t, 0.5 * t, 0.5 * hw)
+                    ColliderBuilder::cuboid(0.5 * len, 0.5 * t, 0.5 * hw)
                         .position(pose)
                         .friction(friction)
                         .friction_combine_rule(CoefficientCombineRule::Min)
@@ -205,7 +207,7 @@ impl DockGeometry {
                     ColliderBuilder::cuboid(0.5 * len, half_throat + t, 0.5 * h_floor)
                         .position(f.pose(c, 0.0))
                         .friction(0.8)
-                        .collision_groups(static_groups()),
+                        .collision_groups(floor_groups()),
                     Some(ground),
                 ),
             );
@@ -226,7 +228,7 @@ impl DockGeometry {
                     ColliderBuilder::cuboid(half_len, 0.5 * cfg.mouth_width_m, 0.5 * th)
                         .position(Pose::from_parts(centre, rot))
                         .friction(0.8)
-                        .collision_groups(static_groups()),
+                        .collision_groups(floor_groups()),
                     Some(ground),
                 ),
             );

@@ -24,6 +24,19 @@ pub const GROUP_STATIC: Group = Group::GROUP_1;
 pub const GROUP_CHASSIS: Group = Group::GROUP_2;
 /// Collision group of the wheels.
 pub const GROUP_WHEEL: Group = Group::GROUP_3;
+/// Surfaces a wheel or caster can roll on (floor, ramp, pocket floor). Wheels and
+/// caster sit inside the shell, so walls can only ever touch the shell; ball tyres
+/// would otherwise poke out sideways and rub on the dock walls.
+pub const GROUP_FLOOR: Group = Group::GROUP_4;
+
+/// Interaction groups of a floor-like surface.
+pub fn floor_groups() -> InteractionGroups {
+    InteractionGroups::new(
+        GROUP_STATIC.union(GROUP_FLOOR),
+        Group::ALL,
+        InteractionTestMode::And,
+    )
+}
 
 /// Handles and fixed geometry of the robot.
 #[derive(Debug, Clone)]
@@ -98,13 +111,15 @@ impl RobotBody {
         );
         // The caster ball hangs from the chassis floor and just touches the ground.
         let caster_z = cfg.caster_radius_m - body_z;
+        let caster_groups =
+            InteractionGroups::new(GROUP_CHASSIS, GROUP_FLOOR, InteractionTestMode::And);
         world.insert_collider(
             ColliderBuilder::ball(cfg.caster_radius_m)
                 .translation(Vector::new(cfg.caster_offset_x_m, 0.0, caster_z))
                 .density(0.0)
                 .friction(cfg.caster_friction)
                 .friction_combine_rule(CoefficientCombineRule::Min)
-                .collision_groups(chassis_groups),
+                .collision_groups(caster_groups),
             Some(chassis),
         );
 
@@ -115,7 +130,7 @@ impl RobotBody {
             Vector::new(cfg.axle_offset_x_m, -half_track, wheel_z),
         ];
         let wheel_groups =
-            InteractionGroups::new(GROUP_WHEEL, GROUP_STATIC, InteractionTestMode::And);
+            InteractionGroups::new(GROUP_WHEEL, GROUP_FLOOR, InteractionTestMode::And);
         let wheel_i = 0.5 * cfg.wheel_mass_kg * cfg.wheel_radius_m * cfg.wheel_radius_m;
         let mut wheels = [chassis; 2];
         for (slot, anchor) in wheels.iter_mut().zip(wheel_anchor) {
