@@ -8,6 +8,10 @@
 
 use thiserror::Error;
 
+use crate::battery::BatteryConfigError;
+use crate::motor::MotorConfigError;
+use emergent_station::StationConfigError;
+
 /// A configuration value the world cannot be built from.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
 pub enum ConfigError {
@@ -30,6 +34,17 @@ pub enum WorldError {
     /// The configuration does not validate.
     #[error("invalid world configuration")]
     Config(#[from] ConfigError),
+    /// The cell model refused the power parameters (or a perturbed charge).
+    #[error(
+        "`power`: the battery model refused the cell parameters; hint: check power.capacity_ah, power.internal_resistance_ohm and the brownout thresholds"
+    )]
+    Battery(#[source] BatteryConfigError),
+    /// The gearmotor model refused its parameters.
+    #[error("`robot.wheel_radius_m`: the motor model refused the gearmotor parameters")]
+    Motor(#[source] MotorConfigError),
+    /// The station controller refused its configuration.
+    #[error("`dock`: the station controller refused its configuration ({0:?})")]
+    Station(StationConfigError),
     /// An actuator command holds a non-finite value.
     #[error("actuator command `{field}` is not finite ({value})")]
     NonFiniteCommand {

@@ -19,7 +19,7 @@ use crate::battery::{Battery, BatteryConfig, Rail, RailEvent};
 use crate::motor::{Motor, MotorConfig};
 
 use super::config::{PowerConfig, RobotConfig};
-use super::error::{ConfigError, WorldError};
+use super::error::WorldError;
 use super::station_port::{StationPhase, StationPort};
 use crate::charger::{ChargerSource, ChargerStage, DockContact, charge_flow};
 use emergent_station::{StationConfig, StationInputs};
@@ -79,31 +79,18 @@ fn battery_config(cfg: &PowerConfig, ambient_c: f32, soc: f32) -> BatteryConfig 
 impl PowerTrain {
     /// Builds cell, motors and station from the configuration.
     pub fn new(cfg: &PowerConfig, robot: &RobotConfig, ambient_c: f32) -> Result<Self, WorldError> {
-        let battery =
-            Battery::new(battery_config(cfg, ambient_c, cfg.initial_soc)).map_err(|_| {
-                ConfigError::Invalid {
-                    key: "power",
-                    reason: "the battery model refused these cell parameters",
-                }
-            })?;
+        let battery = Battery::new(battery_config(cfg, ambient_c, cfg.initial_soc))
+            .map_err(WorldError::Battery)?;
         let motor_cfg = MotorConfig {
             wheel_radius_m: f64::from(robot.wheel_radius_m),
             ..MotorConfig::default()
         };
-        let motor = Motor::new(motor_cfg).map_err(|_| ConfigError::Invalid {
-            key: "robot.wheel_radius_m",
-            reason: "the motor model refused this wheel",
-        })?;
+        let motor = Motor::new(motor_cfg).map_err(WorldError::Motor)?;
         let v = battery.terminal_v(0.0) as f32;
         Ok(Self {
             battery,
             motors: [motor, motor],
-            station: StationPort::new(StationConfig::default()).map_err(|_| {
-                ConfigError::Invalid {
-                    key: "dock",
-                    reason: "the station controller refused its default configuration",
-                }
-            })?,
+            station: StationPort::new(StationConfig::default()).map_err(WorldError::Station)?,
             cfg: cfg.clone(),
             last: PowerSample {
                 battery_v: v,
@@ -230,12 +217,8 @@ impl PowerTrain {
     /// model has no setter, so the cell is rebuilt at this charge; its temperature
     /// restarts at ambient.
     pub fn set_soc(&mut self, soc: f32, ambient_c: f32) -> Result<(), WorldError> {
-        let battery = Battery::new(battery_config(&self.cfg, ambient_c, soc)).map_err(|_| {
-            WorldError::BadPerturbation {
-                what: "set_soc",
-                reason: "the battery model refused the charge",
-            }
-        })?;
+        let battery =
+            Battery::new(battery_config(&self.cfg, ambient_c, soc)).map_err(WorldError::Battery)?;
         self.battery = battery;
         self.last.battery_v = self.battery.terminal_v(0.0) as f32;
         Ok(())
