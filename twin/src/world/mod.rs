@@ -257,9 +257,11 @@ impl World {
         self.substeps += 1;
         let contact = self.springs.circuit();
         let air = self.local_air_c();
+        // The contact block sits in the dock's own warm air.
+        let block = self.cfg.arena.ambient_temp_c + self.cfg.dock.lures.warmth_c;
         let now = self.now_ms();
         self.power
-            .step(dt, self.command.led_level, contact, now, air)
+            .step(dt, self.command.led_level, contact, now, air, block)
     }
 
     /// Channel names and units of a sensor frame, in order.

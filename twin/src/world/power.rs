@@ -132,7 +132,8 @@ impl PowerTrain {
     }
 
     /// Advances the electrics by one substep. `contact` is the closed charging
-    /// loop, if the pins close it. Returns a rail transition.
+    /// loop, if the pins close it; `local_air_c` is the air around the robot,
+    /// `dock_block_c` the station's contact block. Returns a rail transition.
     pub fn step(
         &mut self,
         dt_s: f32,
@@ -140,6 +141,7 @@ impl PowerTrain {
         contact: Option<DockContact>,
         now_ms: u32,
         local_air_c: f32,
+        dock_block_c: f32,
     ) -> Option<RailEvent> {
         let on = self.rail_on();
         let logic_a = if on {
@@ -170,12 +172,12 @@ impl PowerTrain {
             Err(_) => (load_a + regen_a, 0.0, 0.0),
         };
         let inputs = match flow {
-            Ok(f) => f.station_inputs(now_ms, f64::from(local_air_c)),
+            Ok(f) => f.station_inputs(now_ms, f64::from(dock_block_c)),
             Err(_) => StationInputs {
                 now_ms,
                 contact_mv: 0,
                 contact_ma: 0,
-                temperature_dc: (local_air_c * 10.0) as i16,
+                temperature_dc: (dock_block_c * 10.0) as i16,
             },
         };
         self.station.step(inputs);
