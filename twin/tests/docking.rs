@@ -315,3 +315,25 @@ fn a_gentle_push_into_the_dock_is_not_a_bump_but_driving_into_a_wall_is() {
         w.ground_truth().bumper_force_n
     );
 }
+
+#[test]
+fn a_dock_placed_anywhere_in_the_room_behaves_the_same() {
+    // Law: the dock's mechanics are invariant under a rigid motion of the dock:
+    // only its frame moves, so a mirrored approach in a rotated dock still docks.
+    let mut cfg = WorldConfig::default();
+    cfg.arena.obstacles.clear();
+    cfg.dock.pose = PlanarPose::new(0.4, -0.75, 90.0);
+    for (offset_m, angle_deg) in [(0.1f32, -20.0f32), (-0.1, 20.0)] {
+        let start = approach_pose(&cfg, offset_m, angle_deg, 0.25);
+        let mut w = world(cfg.clone(), 6);
+        if let Err(e) = w.teleport_robot(start) {
+            panic!("{e}");
+        }
+        let t = drive_straight(&mut w, 0.2, 8.0, 1.0);
+        assert!(
+            t.circuit_closed,
+            "rotated dock, offset {offset_m}, angle {angle_deg}: {:?} {:?}",
+            t.dock_frame_position_m, t.pins
+        );
+    }
+}

@@ -14,6 +14,7 @@
 
 use serde::Deserialize;
 
+use super::detmath as dm;
 use super::error::ConfigError;
 
 /// A pose on the floor plane (z up, yaw counter-clockwise from +x).
@@ -1286,6 +1287,34 @@ impl WorldConfig {
             )?;
         }
 
+        // The dock must stand inside the room: a pocket poking through a wall
+        // would put the wall where the pins should be.
+        let (hx, hy) = (0.5 * a.size_x_m, 0.5 * a.size_y_m);
+        let phi = d.v_back_contact_deg.to_radians();
+        let alpha = d.funnel_half_angle_deg.to_radians();
+        let back = -r.chassis_radius_m / dm::cos(phi) - 0.05;
+        let front = d.pocket_length_m
+            + (0.5 * (d.mouth_width_m - d.throat_width_m)) / dm::tan(alpha)
+            + d.chamfer_length_m;
+        let side = 0.5 * d.mouth_width_m + d.chamfer_length_m;
+        let yaw = d.pose.yaw_deg.to_radians();
+        let (c, s) = (dm::cos(yaw), dm::sin(yaw));
+        for (x, y) in [(back, side), (back, -side), (front, side), (front, -side)] {
+            let wx = d.pose.x_m + x * c - y * s;
+            let wy = d.pose.y_m + x * s + y * c;
+            check(
+                wx.abs() <= hx && wy.abs() <= hy,
+                "dock.pose",
+                "the dock's footprint must lie inside the arena walls",
+            )?;
+        }
+        let rr = r.chassis_radius_m;
+        check(
+            r.start.x_m.abs() + rr <= hx && r.start.y_m.abs() + rr <= hy,
+            "robot.start",
+            "the robot must start inside the arena walls",
+        )?;
+
         let w = &self.power;
         check(
             w.initial_soc.is_finite() && (0.0..=1.0).contains(&w.initial_soc),
@@ -1444,6 +1473,19 @@ mod tests {
         let mut c = WorldConfig::default();
         c.physics.physics_hz = f32::NAN;
         assert!(c.validate().is_err());
+    }
+
+    #[test]
+    fn a_dock_through_a_wall_is_refused() {
+        let mut c = WorldConfig::default();
+        c.dock.pose = PlanarPose::new(0.4, -0.95, 90.0);
+        assert!(matches!(
+            c.validate(),
+            Err(ConfigError::Invalid {
+                key: "dock.pose",
+                ..
+            })
+        ));
     }
 
     #[test]
