@@ -24,8 +24,10 @@ fn a_robot_driven_into_the_mouth_off_axis_and_off_centre_ends_on_both_pins() {
     // the funnel turns any heading within ±20° into the throat, and the V-back's
     // two normals balance only on the dock axis, centring the body onto the pins.
     let mut failures = Vec::new();
-    for offset_m in [-0.12f32, -0.06, 0.0, 0.06, 0.12] {
-        for angle_deg in [-20.0f32, 0.0, 20.0] {
+    // Offsets reach the mouth's half-width less the chassis radius: the whole
+    // body enters the mouth.
+    for offset_m in [-0.15f32, -0.08, 0.0, 0.08, 0.15] {
+        for angle_deg in [-20.0f32, -10.0, 0.0, 10.0, 20.0] {
             let cfg = WorldConfig::default();
             let start = approach_pose(&cfg, offset_m, angle_deg, 0.3);
             let mut w = world(cfg, 7);
