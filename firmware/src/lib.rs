@@ -25,6 +25,7 @@ pub mod life_state;
 pub mod organism;
 pub mod schema;
 pub mod snapshot;
+pub mod wire;
 
 /// The CRC-32 used for fingerprints, blobs and snapshots (ISO-HDLC, as zlib).
 pub static CRC32: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
