@@ -185,7 +185,7 @@ impl I2cTarget for VirtualIna219 {
             1 => self.write_hi = byte,
             _ => {
                 // Two data bytes complete a register; more restart the pair.
-                if self.write_count % 2 == 0 {
+                if self.write_count.is_multiple_of(2) {
                     self.write_register(self.pointer, u16::from_be_bytes([self.write_hi, byte]));
                 } else {
                     self.write_hi = byte;
@@ -203,7 +203,11 @@ impl I2cTarget for VirtualIna219 {
     }
     fn read_byte(&mut self) -> u8 {
         let [hi, lo] = self.register(self.pointer).to_be_bytes();
-        let byte = if self.read_count % 2 == 0 { hi } else { lo };
+        let byte = if self.read_count.is_multiple_of(2) {
+            hi
+        } else {
+            lo
+        };
         self.read_count = self.read_count.wrapping_add(1);
         byte
     }

@@ -80,15 +80,6 @@ impl<T> Shared<T> {
     }
 }
 
-/// `value` if finite, else `rest`; and whether it was finite.
-pub(crate) fn finite_or(value: f32, rest: f32) -> (f32, bool) {
-    if value.is_finite() {
-        (value, true)
-    } else {
-        (rest, false)
-    }
-}
-
 /// `value` clamped to `lo..=hi` (NaN → `rest`), and whether it had to move.
 pub(crate) fn clamp_span(value: f32, lo: f32, hi: f32, rest: f32) -> (f32, bool) {
     if value.is_nan() {
@@ -113,7 +104,6 @@ mod tests {
         assert_eq!(clamp_span(f32::NAN, 0.0, 1.0, 0.25), (0.25, true));
         assert_eq!(clamp_span(f32::INFINITY, 0.0, 1.0, 0.0), (1.0, true));
         assert_eq!(clamp_span(f32::NEG_INFINITY, 0.0, 1.0, 0.0), (0.0, true));
-        assert_eq!(finite_or(f32::NAN, 3.0), (3.0, false));
     }
 
     #[test]
