@@ -1,0 +1,742 @@
+//! The run's telemetry as MCAP: one JSON channel per stream, each with a
+//! JSON schema so Foxglove can plot it, plus a compact `/frames` channel
+//! from which a replay needs nothing else.
+//!
+//! Channels (message encoding `json`, schema encoding `jsonschema`):
+//! - `/sensors`: `tick`, `sim_s`, `counts` by channel name (only while powered);
+//! - `/actions`: `tick`, `sim_s`, `counts` by actuator name (only while powered);
+//! - `/physiology`, `/drives`: `tick`, `sim_s` and one field per variable;
+//! - `/fuzz`: `tick`, `sim_s`, `fuzz`;
+//! - `/truth/pose`: `x_m`, `y_m`, `yaw_deg`;
+//! - `/truth/contact`: `contact`, `pin_compression_m`, `pin_force_n` (two
+//!   pins each), `charge_current_a`;
+//! - `/truth/soc`: `soc`, `battery_v`, `powered`;
+//! - `/station`: `state` (name) and `state_code` (0 idle .. 3 fault);
+//! - `/events`: each [`Event`] exactly as it serialises;
+//! - `/frames`: `tick`, `powered`, `sensors` and `actions` as count arrays.
+//!
+//! Metadata records: `scenario` (`name`, `toml`: the resolved scenario
+//! text) and `run` (`seed`, `tick_hz`, `physics_hz`, `rig_version`,
+//! `fingerprint`, `sensor_names`, `actuator_names`).
+//!
+//! What it must not know: the loop, the firmware, or the wall clock. Log and
+//! publish times are virtual: `tick * 1e9 / tick_hz` nanoseconds, so the same
+//! run gives the same bytes.
+//!
+//! Invariants:
+//! - memory does not grow with the run: messages stream into zstd chunks of
+//!   about 1 MiB, compressed on the calling thread (deterministic bytes);
+//! - [`read_recording`] of a file [`TelemetryWriter::finish`] wrote gives back
+//!   exactly the frames, events and [`RunMeta`] that went in;
+//! - [`read_recording`] never panics: a truncated, corrupted or foreign file
+//!   is a [`RecordError`] (chunk, data-section and summary CRCs are checked,
+//!   record sizes are bounded).
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{BufWriter, Read, Write};
+use std::path::{Path, PathBuf};
+
+use mcap::records::{MessageHeader, Metadata, Record};
+use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
+use serde::ser::SerializeMap;
+use serde::{Deserialize, Serialize, Serializer};
+use serde_json::json;
+
+use super::RecordError;
+use crate::signals::{Event, StationState, TickRecord, VARIABLES};
+
+/// What a run was: everything besides the ticks that a replay or a report
+/// needs, written as MCAP metadata.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RunMeta {
+    /// The resolved scenario, as TOML text.
+    pub scenario_toml: String,
+    /// The scenario's name.
+    pub scenario_name: String,
+    /// The scenario's seed.
+    pub seed: u64,
+    /// Control ticks per simulated second.
+    pub tick_hz: u32,
+    /// Physics substeps per simulated second.
+    pub physics_hz: u32,
+    /// The body schema's fingerprint (CRC-32).
+    pub fingerprint: u32,
+    /// Sensor channel names, in frame order.
+    pub sensor_names: Vec<String>,
+    /// Actuator names, in frame order.
+    pub actuator_names: Vec<String>,
+}
+
+/// One tick as a replay needs it.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RecordedFrame {
+    /// Virtual time, ticks since the run started.
+    pub tick: u32,
+    /// Whether the firmware was powered (otherwise both frames are empty).
+    pub powered: bool,
+    /// The sensor frame the firmware got, raw counts.
+    pub sensors: Vec<i16>,
+    /// The action frame it answered, counts.
+    pub actions: Vec<i16>,
+}
+
+/// A recording read back from MCAP.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Recording {
+    /// What the run was.
+    pub meta: RunMeta,
+    /// Every tick, in recording order.
+    pub frames: Vec<RecordedFrame>,
+    /// Every event, in recording order.
+    pub events: Vec<Event>,
+}
+
+/// The channels, in the order they are registered.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Topic {
+    Sensors,
+    Actions,
+    Physiology,
+    Drives,
+    Fuzz,
+    Pose,
+    Contact,
+    Soc,
+    Station,
+    Events,
+    Frames,
+}
+
+impl Topic {
+    const ALL: [Topic; 11] = [
+        Topic::Sensors,
+        Topic::Actions,
+        Topic::Physiology,
+        Topic::Drives,
+        Topic::Fuzz,
+        Topic::Pose,
+        Topic::Contact,
+        Topic::Soc,
+        Topic::Station,
+        Topic::Events,
+        Topic::Frames,
+    ];
+
+    fn name(self) -> &'static str {
+        match self {
+            Topic::Sensors => "/sensors",
+            Topic::Actions => "/actions",
+            Topic::Physiology => "/physiology",
+            Topic::Drives => "/drives",
+            Topic::Fuzz => "/fuzz",
+            Topic::Pose => "/truth/pose",
+            Topic::Contact => "/truth/contact",
+            Topic::Soc => "/truth/soc",
+            Topic::Station => "/station",
+            Topic::Events => "/events",
+            Topic::Frames => "/frames",
+        }
+    }
+
+    /// The schema's name, shown by Foxglove next to the topic.
+    fn schema_name(self) -> &'static str {
+        match self {
+            Topic::Sensors => "emergent.SensorCounts",
+            Topic::Actions => "emergent.ActionCounts",
+            Topic::Physiology => "emergent.Physiology",
+            Topic::Drives => "emergent.Drives",
+            Topic::Fuzz => "emergent.Fuzz",
+            Topic::Pose => "emergent.TruthPose",
+            Topic::Contact => "emergent.TruthContact",
+            Topic::Soc => "emergent.TruthSoc",
+            Topic::Station => "emergent.StationState",
+            Topic::Events => "emergent.Event",
+            Topic::Frames => "emergent.Frame",
+        }
+    }
+
+    fn schema(self, meta: &RunMeta) -> serde_json::Value {
+        let int = json!({"type": "integer"});
+        let num = json!({"type": "number"});
+        let boolean = json!({"type": "boolean"});
+        let pair = json!({"type": "array", "items": num, "minItems": 2, "maxItems": 2});
+        let counts = |names: &[String]| {
+            let props: serde_json::Map<String, serde_json::Value> =
+                names.iter().map(|n| (n.clone(), int.clone())).collect();
+            json!({"type": "object", "properties": props})
+        };
+        let variables = || {
+            let mut props = serde_json::Map::new();
+            props.insert("tick".into(), int.clone());
+            props.insert("sim_s".into(), num.clone());
+            for v in VARIABLES {
+                props.insert(v.into(), num.clone());
+            }
+            props
+        };
+        let object = |props: serde_json::Value| json!({"type": "object", "properties": props});
+        match self {
+            Topic::Sensors => {
+                object(json!({"tick": int, "sim_s": num, "counts": counts(&meta.sensor_names)}))
+            }
+            Topic::Actions => {
+                object(json!({"tick": int, "sim_s": num, "counts": counts(&meta.actuator_names)}))
+            }
+            Topic::Physiology | Topic::Drives => {
+                json!({"type": "object", "properties": variables()})
+            }
+            Topic::Fuzz => object(json!({"tick": int, "sim_s": num, "fuzz": num})),
+            Topic::Pose => {
+                object(json!({"tick": int, "sim_s": num, "x_m": num, "y_m": num, "yaw_deg": num}))
+            }
+            Topic::Contact => object(json!({
+                "tick": int, "sim_s": num, "contact": boolean,
+                "pin_compression_m": pair, "pin_force_n": pair, "charge_current_a": num
+            })),
+            Topic::Soc => object(json!({
+                "tick": int, "sim_s": num, "soc": num, "battery_v": num, "powered": boolean
+            })),
+            Topic::Station => object(json!({
+                "tick": int, "sim_s": num,
+                "state": {"type": "string", "enum": ["idle", "charging", "full", "fault"]},
+                "state_code": int
+            })),
+            Topic::Events => object(json!({"tick": int, "kind": {"type": "object"}})),
+            Topic::Frames => object(json!({
+                "tick": int, "powered": boolean,
+                "sensors": {"type": "array", "items": int},
+                "actions": {"type": "array", "items": int}
+            })),
+        }
+    }
+}
+
+/// Counts keyed by channel name, serialised as a JSON object without
+/// building a map per message.
+struct NamedCounts<'a> {
+    names: &'a [String],
+    counts: &'a [i16],
+}
+
+impl Serialize for NamedCounts<'_> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut map = s.serialize_map(Some(self.counts.len()))?;
+        for (i, count) in self.counts.iter().enumerate() {
+            // A frame longer than the schema (a bug upstream) still records
+            // every value rather than silently dropping it.
+            match self.names.get(i) {
+                Some(name) => map.serialize_entry(name, count)?,
+                None => map.serialize_entry(&format!("channel_{i}"), count)?,
+            }
+        }
+        map.end()
+    }
+}
+
+/// Seven variables keyed by name.
+struct Variables<'a> {
+    tick: u32,
+    sim_s: f64,
+    values: &'a [f32; 7],
+}
+
+impl Serialize for Variables<'_> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut map = s.serialize_map(Some(2 + VARIABLES.len()))?;
+        map.serialize_entry("tick", &self.tick)?;
+        map.serialize_entry("sim_s", &self.sim_s)?;
+        for (name, value) in VARIABLES.iter().zip(self.values) {
+            map.serialize_entry(name, value)?;
+        }
+        map.end()
+    }
+}
+
+#[derive(Serialize)]
+struct CountsMsg<'a> {
+    tick: u32,
+    sim_s: f64,
+    counts: NamedCounts<'a>,
+}
+
+#[derive(Serialize)]
+struct FuzzMsg {
+    tick: u32,
+    sim_s: f64,
+    fuzz: f32,
+}
+
+#[derive(Serialize)]
+struct PoseMsg {
+    tick: u32,
+    sim_s: f64,
+    x_m: f32,
+    y_m: f32,
+    yaw_deg: f32,
+}
+
+#[derive(Serialize)]
+struct ContactMsg {
+    tick: u32,
+    sim_s: f64,
+    contact: bool,
+    pin_compression_m: [f32; 2],
+    pin_force_n: [f32; 2],
+    charge_current_a: f32,
+}
+
+#[derive(Serialize)]
+struct SocMsg {
+    tick: u32,
+    sim_s: f64,
+    soc: f32,
+    battery_v: f32,
+    powered: bool,
+}
+
+#[derive(Serialize)]
+struct StationMsg {
+    tick: u32,
+    sim_s: f64,
+    state: &'static str,
+    state_code: u8,
+}
+
+#[derive(Serialize)]
+struct FrameMsg<'a> {
+    tick: u32,
+    powered: bool,
+    sensors: &'a [i16],
+    actions: &'a [i16],
+}
+
+fn station_name(s: StationState) -> &'static str {
+    match s {
+        StationState::Idle => "idle",
+        StationState::Charging => "charging",
+        StationState::Full => "full",
+        StationState::Fault => "fault",
+    }
+}
+
+/// Names of the metadata records and their keys, shared by writer and reader.
+const META_SCENARIO: &str = "scenario";
+const META_RUN: &str = "run";
+
+/// Uncompressed chunk size: large enough for zstd to do well, small enough
+/// that memory stays flat.
+const CHUNK_BYTES: u64 = 1024 * 1024;
+
+/// Streams a run's telemetry into an MCAP file.
+pub struct TelemetryWriter {
+    sink: Sink,
+    sensor_names: Vec<String>,
+    actuator_names: Vec<String>,
+}
+
+/// The MCAP writer and per-channel state, apart from the names so a message
+/// can borrow both.
+struct Sink {
+    path: PathBuf,
+    writer: mcap::Writer<BufWriter<File>>,
+    channel_ids: [u16; Topic::ALL.len()],
+    sequences: [u32; Topic::ALL.len()],
+    tick_hz: u64,
+    /// Reused for every message so a tick does not allocate a new buffer.
+    buf: Vec<u8>,
+}
+
+impl TelemetryWriter {
+    /// Creates `path`, registers every channel with its schema and writes
+    /// the `scenario` and `run` metadata records.
+    pub fn create(path: &Path, meta: &RunMeta) -> Result<Self, RecordError> {
+        if meta.tick_hz == 0 {
+            return Err(RecordError::InvalidMeta {
+                what: "tick_hz is 0, so virtual time cannot be stamped".into(),
+            });
+        }
+        let io = |source| RecordError::Io {
+            path: path.to_path_buf(),
+            source,
+        };
+        let mcap_err = |source| RecordError::Mcap {
+            path: path.to_path_buf(),
+            source,
+        };
+        let file = File::create(path).map_err(io)?;
+        let mut writer = mcap::WriteOptions::new()
+            .compression(Some(mcap::Compression::Zstd))
+            .chunk_size(Some(CHUNK_BYTES))
+            // Multithreaded zstd frames differ from single-threaded ones;
+            // compressing on the caller keeps the bytes host-independent.
+            .compression_threads(0)
+            .profile("")
+            .library(format!("emergent-hil {}", env!("CARGO_PKG_VERSION")))
+            .create(BufWriter::new(file))
+            .map_err(mcap_err)?;
+
+        let mut channel_ids = [0u16; Topic::ALL.len()];
+        for (slot, topic) in channel_ids.iter_mut().zip(Topic::ALL) {
+            let schema =
+                serde_json::to_vec(&topic.schema(meta)).map_err(|source| RecordError::Json {
+                    path: path.to_path_buf(),
+                    context: format!("schema of {}", topic.name()),
+                    source,
+                })?;
+            let schema_id = writer
+                .add_schema(topic.schema_name(), "jsonschema", &schema)
+                .map_err(mcap_err)?;
+            *slot = writer
+                .add_channel(schema_id, topic.name(), "json", &BTreeMap::new())
+                .map_err(mcap_err)?;
+        }
+
+        let json_list = |names: &[String], key: &str| {
+            serde_json::to_string(names).map_err(|source| RecordError::Json {
+                path: path.to_path_buf(),
+                context: format!("metadata run.{key}"),
+                source,
+            })
+        };
+        let scenario = BTreeMap::from([
+            ("name".to_string(), meta.scenario_name.clone()),
+            ("toml".to_string(), meta.scenario_toml.clone()),
+        ]);
+        let run = BTreeMap::from([
+            ("seed".to_string(), meta.seed.to_string()),
+            ("tick_hz".to_string(), meta.tick_hz.to_string()),
+            ("physics_hz".to_string(), meta.physics_hz.to_string()),
+            (
+                "rig_version".to_string(),
+                env!("CARGO_PKG_VERSION").to_string(),
+            ),
+            (
+                "fingerprint".to_string(),
+                format!("{:#010x}", meta.fingerprint),
+            ),
+            (
+                "sensor_names".to_string(),
+                json_list(&meta.sensor_names, "sensor_names")?,
+            ),
+            (
+                "actuator_names".to_string(),
+                json_list(&meta.actuator_names, "actuator_names")?,
+            ),
+        ]);
+        for (name, metadata) in [(META_SCENARIO, scenario), (META_RUN, run)] {
+            writer
+                .write_metadata(&Metadata {
+                    name: name.into(),
+                    metadata,
+                })
+                .map_err(mcap_err)?;
+        }
+
+        Ok(Self {
+            sink: Sink {
+                path: path.to_path_buf(),
+                writer,
+                channel_ids,
+                sequences: [0; Topic::ALL.len()],
+                tick_hz: u64::from(meta.tick_hz),
+                buf: Vec::with_capacity(512),
+            },
+            sensor_names: meta.sensor_names.clone(),
+            actuator_names: meta.actuator_names.clone(),
+        })
+    }
+
+    /// Records one tick on every channel (`/sensors` and `/actions` only
+    /// while the firmware had a frame to exchange).
+    pub fn tick(&mut self, r: &TickRecord) -> Result<(), RecordError> {
+        let (tick, sim_s, t) = (r.tick, r.sim_s, &r.truth);
+        let sink = &mut self.sink;
+        if !r.sensors.is_empty() {
+            let counts = NamedCounts {
+                names: &self.sensor_names,
+                counts: &r.sensors,
+            };
+            sink.put(
+                Topic::Sensors,
+                tick,
+                &CountsMsg {
+                    tick,
+                    sim_s,
+                    counts,
+                },
+            )?;
+        }
+        if !r.actions.is_empty() {
+            let counts = NamedCounts {
+                names: &self.actuator_names,
+                counts: &r.actions,
+            };
+            sink.put(
+                Topic::Actions,
+                tick,
+                &CountsMsg {
+                    tick,
+                    sim_s,
+                    counts,
+                },
+            )?;
+        }
+        let physiology = Variables {
+            tick,
+            sim_s,
+            values: &r.physiology,
+        };
+        sink.put(Topic::Physiology, tick, &physiology)?;
+        let drives = Variables {
+            tick,
+            sim_s,
+            values: &r.drives,
+        };
+        sink.put(Topic::Drives, tick, &drives)?;
+        let fuzz = r.fuzz;
+        sink.put(Topic::Fuzz, tick, &FuzzMsg { tick, sim_s, fuzz })?;
+        let pose = PoseMsg {
+            tick,
+            sim_s,
+            x_m: t.x_m,
+            y_m: t.y_m,
+            yaw_deg: t.yaw_deg,
+        };
+        sink.put(Topic::Pose, tick, &pose)?;
+        let contact = ContactMsg {
+            tick,
+            sim_s,
+            contact: t.contact,
+            pin_compression_m: t.pin_compression_m,
+            pin_force_n: t.pin_force_n,
+            charge_current_a: t.charge_current_a,
+        };
+        sink.put(Topic::Contact, tick, &contact)?;
+        let soc = SocMsg {
+            tick,
+            sim_s,
+            soc: t.soc,
+            battery_v: t.battery_v,
+            powered: t.powered,
+        };
+        sink.put(Topic::Soc, tick, &soc)?;
+        let station = StationMsg {
+            tick,
+            sim_s,
+            state: station_name(t.station_state),
+            state_code: t.station_state as u8,
+        };
+        sink.put(Topic::Station, tick, &station)?;
+        let frame = FrameMsg {
+            tick,
+            powered: t.powered,
+            sensors: &r.sensors,
+            actions: &r.actions,
+        };
+        sink.put(Topic::Frames, tick, &frame)
+    }
+
+    /// Records events (power, dock, collisions, rescues, perturbations) on
+    /// `/events`, each at its own tick.
+    pub fn events(&mut self, events: &[Event]) -> Result<(), RecordError> {
+        for e in events {
+            self.sink.put(Topic::Events, e.tick, e)?;
+        }
+        Ok(())
+    }
+
+    /// Writes the summary section and footer and flushes the file. A file
+    /// that was not finished is, by design, unreadable by [`read_recording`].
+    pub fn finish(self) -> Result<(), RecordError> {
+        let Sink {
+            path, mut writer, ..
+        } = self.sink;
+        writer.finish().map_err(|source| RecordError::Mcap {
+            path: path.clone(),
+            source,
+        })?;
+        let mut buffered = writer.into_inner();
+        buffered
+            .flush()
+            .and_then(|()| buffered.get_ref().sync_all())
+            .map_err(|source| RecordError::Io { path, source })
+    }
+}
+
+impl Sink {
+    /// Virtual time of `tick` in nanoseconds.
+    fn log_time_ns(&self, tick: u32) -> u64 {
+        // u32 ticks * 1e9 fits in u64 with room to spare.
+        u64::from(tick) * 1_000_000_000 / self.tick_hz
+    }
+
+    fn put<T: Serialize>(&mut self, topic: Topic, tick: u32, msg: &T) -> Result<(), RecordError> {
+        self.buf.clear();
+        serde_json::to_writer(&mut self.buf, msg).map_err(|source| RecordError::Json {
+            path: self.path.clone(),
+            context: topic.name().into(),
+            source,
+        })?;
+        let i = topic as usize;
+        let time = self.log_time_ns(tick);
+        let header = MessageHeader {
+            channel_id: self.channel_ids[i],
+            sequence: self.sequences[i],
+            log_time: time,
+            publish_time: time,
+        };
+        self.sequences[i] = self.sequences[i].wrapping_add(1);
+        self.writer
+            .write_to_known_channel(&header, &self.buf)
+            .map_err(|source| RecordError::Mcap {
+                path: self.path.clone(),
+                source,
+            })
+    }
+}
+
+/// Reads a recording written by [`TelemetryWriter`], for `rig replay`.
+pub fn read_recording(path: &Path) -> Result<Recording, RecordError> {
+    let file = File::open(path).map_err(|source| RecordError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse_recording(file, path)
+}
+
+/// Largest record or decompressed chunk accepted: far above what the writer
+/// produces (1 MiB chunks), far below what a corrupt length could ask for.
+const RECORD_LIMIT_BYTES: usize = 64 * 1024 * 1024;
+
+fn parse_recording(mut input: impl Read, path: &Path) -> Result<Recording, RecordError> {
+    let malformed = |what: String| RecordError::Malformed {
+        path: path.to_path_buf(),
+        what,
+    };
+    let mcap_err = |source| RecordError::Mcap {
+        path: path.to_path_buf(),
+        source,
+    };
+    let json_err = |context: &str, source| RecordError::Json {
+        path: path.to_path_buf(),
+        context: context.into(),
+        source,
+    };
+
+    let mut reader = LinearReader::new_with_options(
+        LinearReaderOptions::default()
+            .with_prevalidate_chunk_crcs(true)
+            .with_validate_data_section_crc(true)
+            .with_validate_summary_section_crc(true)
+            .with_record_length_limit(RECORD_LIMIT_BYTES),
+    );
+    let mut topics: BTreeMap<u16, Topic> = BTreeMap::new();
+    let mut frames = Vec::new();
+    let mut events = Vec::new();
+    let mut scenario: Option<BTreeMap<String, String>> = None;
+    let mut run: Option<BTreeMap<String, String>> = None;
+    let mut footer_seen = false;
+
+    while let Some(event) = reader.next_event() {
+        match event.map_err(mcap_err)? {
+            LinearReadEvent::ReadRequest(need) => {
+                let n = input
+                    .read(reader.insert(need))
+                    .map_err(|source| RecordError::Io {
+                        path: path.to_path_buf(),
+                        source,
+                    })?;
+                reader.notify_read(n);
+            }
+            LinearReadEvent::Record { opcode, data } => {
+                match mcap::parse_record(opcode, data).map_err(mcap_err)? {
+                    Record::Channel(c) => {
+                        let Some(topic) = Topic::ALL.into_iter().find(|t| t.name() == c.topic)
+                        else {
+                            return Err(malformed(format!("unknown channel {:?}", c.topic)));
+                        };
+                        if c.message_encoding != "json" {
+                            return Err(malformed(format!(
+                                "channel {} has encoding {:?}, not json",
+                                c.topic, c.message_encoding
+                            )));
+                        }
+                        topics.insert(c.id, topic);
+                    }
+                    Record::Message { header, data } => match topics.get(&header.channel_id) {
+                        Some(Topic::Frames) => frames.push(
+                            serde_json::from_slice::<RecordedFrame>(&data)
+                                .map_err(|e| json_err("/frames", e))?,
+                        ),
+                        Some(Topic::Events) => events.push(
+                            serde_json::from_slice::<Event>(&data)
+                                .map_err(|e| json_err("/events", e))?,
+                        ),
+                        Some(_) => {}
+                        None => {
+                            return Err(malformed(format!(
+                                "message on channel {} before its channel record",
+                                header.channel_id
+                            )));
+                        }
+                    },
+                    Record::Metadata(m) if m.name == META_SCENARIO => scenario = Some(m.metadata),
+                    Record::Metadata(m) if m.name == META_RUN => run = Some(m.metadata),
+                    Record::Footer(_) => footer_seen = true,
+                    _ => {}
+                }
+            }
+        }
+    }
+    if !footer_seen {
+        return Err(malformed("no footer: the file ends early".into()));
+    }
+    let scenario = scenario.ok_or_else(|| malformed("no `scenario` metadata".into()))?;
+    let run = run.ok_or_else(|| malformed("no `run` metadata".into()))?;
+    let get = |map: &BTreeMap<String, String>, record: &str, key: &str| {
+        map.get(key)
+            .cloned()
+            .ok_or_else(|| malformed(format!("metadata `{record}` lacks `{key}`")))
+    };
+    let number = |key: &str| -> Result<u64, RecordError> {
+        let text = get(&run, META_RUN, key)?;
+        text.parse()
+            .map_err(|_| malformed(format!("metadata run.{key} = {text:?} is not a number")))
+    };
+    let small = |key: &str| -> Result<u32, RecordError> {
+        u32::try_from(number(key)?)
+            .map_err(|_| malformed(format!("metadata run.{key} is out of range")))
+    };
+    let fingerprint = {
+        let text = get(&run, META_RUN, "fingerprint")?;
+        let hex = text.strip_prefix("0x").unwrap_or(&text);
+        u32::from_str_radix(hex, 16)
+            .map_err(|_| malformed(format!("metadata run.fingerprint = {text:?} is not hex")))?
+    };
+    let names = |key: &str| -> Result<Vec<String>, RecordError> {
+        let text = get(&run, META_RUN, key)?;
+        serde_json::from_str(&text).map_err(|e| json_err(&format!("metadata run.{key}"), e))
+    };
+    let meta = RunMeta {
+        scenario_toml: get(&scenario, META_SCENARIO, "toml")?,
+        scenario_name: get(&scenario, META_SCENARIO, "name")?,
+        seed: number("seed")?,
+        tick_hz: small("tick_hz")?,
+        physics_hz: small("physics_hz")?,
+        fingerprint,
+        sensor_names: names("sensor_names")?,
+        actuator_names: names("actuator_names")?,
+    };
+    Ok(Recording {
+        meta,
+        frames,
+        events,
+    })
+}
+
+/// Reads a recording from bytes in memory (tests, fuzzing).
+#[doc(hidden)]
+pub fn read_recording_bytes(bytes: &[u8]) -> Result<Recording, RecordError> {
+    parse_recording(bytes, Path::new("<memory>"))
+}
