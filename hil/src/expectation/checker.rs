@@ -60,22 +60,52 @@ fn holds(c: &Condition, names: &SignalNames, r: &TickRecord) -> bool {
     })
 }
 
+/// Each distinct signal of `c` once, in text order.
+fn distinct_signals(c: &Condition) -> Vec<&str> {
+    let mut seen: Vec<&str> = Vec::new();
+    for cmp in c.comparisons() {
+        if !seen.contains(&cmp.signal.as_str()) {
+            seen.push(&cmp.signal);
+        }
+    }
+    seen
+}
+
+/// The values of `c`'s distinct signals on `r`, into `out` (reused, so a
+/// tick that only samples allocates nothing once `out` has grown).
+fn sample(c: &Condition, names: &SignalNames, r: &TickRecord, out: &mut Vec<Option<f64>>) {
+    out.clear();
+    for s in distinct_signals_iter(c) {
+        out.push(names.value(r, s));
+    }
+}
+
+/// Like [`distinct_signals`] without collecting.
+fn distinct_signals_iter(c: &Condition) -> impl Iterator<Item = &str> {
+    c.comparisons().enumerate().filter_map(move |(i, cmp)| {
+        let first = c
+            .comparisons()
+            .take(i)
+            .all(|earlier| earlier.signal != cmp.signal);
+        first.then_some(cmp.signal.as_str())
+    })
+}
+
+/// `signal = value, ...` for sampled values.
+fn describe(c: &Condition, values: &[Option<f64>]) -> String {
+    distinct_signals(c)
+        .iter()
+        .zip(values)
+        .map(|(s, v)| format!("{s} = {}", show(*v)))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 /// `signal = value` for every signal of `c` on `r`, for details.
 fn values(c: &Condition, names: &SignalNames, r: &TickRecord) -> String {
-    let mut seen: Vec<&str> = Vec::new();
-    let mut parts = Vec::new();
-    for cmp in c.comparisons() {
-        if seen.contains(&cmp.signal.as_str()) {
-            continue;
-        }
-        seen.push(&cmp.signal);
-        parts.push(format!(
-            "{} = {}",
-            cmp.signal,
-            show(names.value(r, &cmp.signal))
-        ));
-    }
-    parts.join(", ")
+    let mut v = Vec::new();
+    sample(c, names, r, &mut v);
+    describe(c, &v)
 }
 
 #[derive(Clone, Debug)]
@@ -92,7 +122,8 @@ enum State {
     },
     Eventually {
         first_true: Option<(f64, String)>,
-        last_seen: Option<(f64, String)>,
+        /// The last tick checked in the window and its values.
+        last_seen: Option<(f64, Vec<Option<f64>>)>,
     },
     Held {
         streak_from_s: Option<f64>,
@@ -188,7 +219,9 @@ impl Checker {
                     if holds(condition, names, record) {
                         *first_true = Some((t, values(condition, names, record)));
                     } else {
-                        *last_seen = Some((t, values(condition, names, record)));
+                        let (at, vals) = last_seen.get_or_insert_with(|| (t, Vec::new()));
+                        *at = t;
+                        sample(condition, names, record, vals);
                     }
                 }
                 (
@@ -303,7 +336,7 @@ fn judge(
             Some((t, v)) => (false, format!("first false at {}: {v}", seconds(*t))),
         },
         (
-            Rule::Eventually { within, .. },
+            Rule::Eventually { condition, within },
             State::Eventually {
                 first_true,
                 last_seen,
@@ -317,7 +350,11 @@ fn judge(
                     seconds(within.to_s)
                 );
                 if let Some((t, v)) = seen {
-                    d.push_str(&format!(" (last checked at {}: {v})", seconds(*t)));
+                    d.push_str(&format!(
+                        " (last checked at {}: {})",
+                        seconds(*t),
+                        describe(condition, v)
+                    ));
                 }
                 if last_s.is_some_and(|l| l < within.to_s) {
                     d.push_str(&format!("; the run ended at {ended}"));
@@ -577,6 +614,23 @@ mod tests {
         );
         assert!(
             v.detail.contains("last checked at 2.00 s: truth.soc = 0.5"),
+            "{}",
+            v.detail
+        );
+    }
+
+    #[test]
+    fn eventually_reports_each_signal_once_with_its_last_value() {
+        let v = run(
+            "eventually truth.soc > 0.9 and fuzz < 1 or truth.soc > 2 within [0, 1]",
+            10,
+            |t| record(t, 0.5),
+            none,
+        );
+        assert!(!v.passed);
+        assert!(
+            v.detail
+                .contains("(last checked at 0.45 s: truth.soc = 0.5, fuzz = 0.1)"),
             "{}",
             v.detail
         );

@@ -445,6 +445,23 @@ impl Scenario {
         body::choose::<S, A>(&self.body, &self.origin).map(|(chosen, _)| chosen.wiring)
     }
 
+    /// Every `summary.json` field the expectations read, each once: the CLI
+    /// can check them against the summary's field list before a long run
+    /// rather than fail at its end (this module does not know that list).
+    pub fn summary_fields(&self) -> Vec<&str> {
+        let mut out: Vec<&str> = Vec::new();
+        for f in self
+            .expectations
+            .iter()
+            .flat_map(|e| e.rule.summary_fields())
+        {
+            if !out.contains(&f) {
+                out.push(f);
+            }
+        }
+        out
+    }
+
     /// Sensor and actuator names of the resolved body, for expectations
     /// and recordings.
     pub fn signal_names(&self) -> SignalNames {

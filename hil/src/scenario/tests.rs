@@ -686,3 +686,20 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn the_module_doc_example_is_a_valid_scenario() {
+    let doc: String = include_str!("mod.rs")
+        .lines()
+        .filter_map(|l| l.strip_prefix("//!"))
+        .map(|l| l.strip_prefix(' ').unwrap_or(l))
+        .skip_while(|l| *l != "```toml")
+        .skip(1)
+        .take_while(|l| *l != "```")
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let s = parse(&doc);
+    assert_eq!(s.name, "short");
+    assert_eq!(s.organism.ablations.masked_channels, 1 << 4);
+    assert_eq!(s.perturbations.len(), 1);
+}
