@@ -309,13 +309,20 @@ impl Scenario {
         let doc = Document::parse(text, origin)?;
         let raw = RawScenario::deserialize(toml::de::Deserializer::from(doc.root.clone()))
             .map_err(|e| {
-                let unknown = e.message().contains("unknown field")
-                    || e.message().contains("unknown variant");
-                let err = doc.serde_error(&[], e);
-                if unknown {
-                    err.with_hint("check the spelling against the valid names listed")
+                let m = e.message();
+                let hint = if m.contains("unknown field") || m.contains("unknown variant") {
+                    Some("check the spelling against the valid names listed")
+                } else if m.contains("invalid type") {
+                    Some("write the value as the type named (numbers unquoted, names in quotes)")
+                } else if m.contains("missing field") {
+                    Some("add the missing key to that table")
                 } else {
-                    err
+                    None
+                };
+                let err = doc.serde_error(&[], e);
+                match hint {
+                    Some(h) => err.with_hint(h),
+                    None => err,
                 }
             })?;
         let name = raw.run.name.clone().unwrap_or_else(|| default_name(origin));

@@ -160,6 +160,16 @@ fn an_unknown_world_key_is_refused_with_its_path_and_line() {
 }
 
 #[test]
+fn a_value_of_the_wrong_type_names_its_key_and_the_type_wanted() {
+    let e = error("[run]\nseed = 1\nduration_s = 10\ntick_hz = \"fast\"\n");
+    assert_eq!(
+        e.to_string(),
+        "scenarios/x.toml:4:11: run.tick_hz: invalid type: string \"fast\", expected u32"
+    );
+    assert!(e.hint().is_some_and(|h| h.contains("numbers unquoted")));
+}
+
+#[test]
 fn a_syntax_error_names_its_line() {
     let e = error("[run]\nseed = 1\nduration_s = = 5\n");
     assert!(e.to_string().starts_with("scenarios/x.toml:3:"), "{e}");
