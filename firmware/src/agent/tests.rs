@@ -160,10 +160,10 @@ impl Host {
         }
         let mut out = StdVec::new();
         while let Some(b) = self.line.to_host.pop_front() {
-            if let Accumulated::Frame(_) = self.rx.push(b) {
-                if let Ok(m) = wire::decode_board_message(self.rx.frame_mut()) {
-                    out.push(m);
-                }
+            if let Accumulated::Frame(_) = self.rx.push(b)
+                && let Ok(m) = wire::decode_board_message(self.rx.frame_mut())
+            {
+                out.push(m);
             }
         }
         out
@@ -232,10 +232,10 @@ impl Host {
         let m = HostMessage::Sensor(SensorFrameMsg::from_frame(seq, frame, SENSORS));
         for _ in 0..100 {
             for a in self.exchange(agent, meter, &m) {
-                if let BoardMessage::Action(action) = a {
-                    if action.seq == seq {
-                        return action;
-                    }
+                if let BoardMessage::Action(action) = a
+                    && action.seq == seq
+                {
+                    return action;
                 }
             }
         }
