@@ -466,7 +466,7 @@ fn time_svg(buckets: &[&Bucket], chart_spec: &TimeChart) -> Result<String, Strin
         chart
             .configure_mesh()
             .x_desc("simulated time (min)")
-            .light_line_style(WHITE)
+            .max_light_lines(0)
             .draw()
             .map_err(|x| e(&x))?;
         let shade = RGBColor(0, 170, 0).mix(0.15).filled();
@@ -631,7 +631,7 @@ fn map_svg(buckets: &[&Bucket], world: &WorldConfig) -> Result<String, String> {
             .configure_mesh()
             .x_desc("x (m)")
             .y_desc("y (m)")
-            .light_line_style(WHITE)
+            .max_light_lines(0)
             .draw()
             .map_err(|x| e(&x))?;
         let wall = RGBColor(110, 110, 110);

@@ -26,6 +26,7 @@
 //! Invariants:
 //! - memory does not grow with the run: messages stream into zstd chunks of
 //!   about 1 MiB, compressed on the calling thread (deterministic bytes);
+//!   about 11 MB per simulated hour at 20 Hz;
 //! - [`read_recording`] of a file [`TelemetryWriter::finish`] wrote gives back
 //!   exactly the frames, events and [`RunMeta`] that went in;
 //! - [`read_recording`] never panics: a truncated, corrupted or foreign file
@@ -371,6 +372,10 @@ impl TelemetryWriter {
             // Multithreaded zstd frames differ from single-threaded ones;
             // compressing on the caller keeps the bytes host-independent.
             .compression_threads(0)
+            // Per-message indexes are 16 uncompressed bytes per message,
+            // half of the file at 11 messages a tick. Chunk indexes remain,
+            // so readers still seek to within one chunk (about 30 s).
+            .emit_message_indexes(false)
             .profile("")
             .library(format!("emergent-hil {}", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::new(file))
@@ -546,8 +551,10 @@ impl TelemetryWriter {
         Ok(())
     }
 
-    /// Writes the summary section and footer and flushes the file. A file
-    /// that was not finished is, by design, unreadable by [`read_recording`].
+    /// Writes the summary section and footer and flushes the file. Dropping
+    /// the writer also finishes the file but swallows any error, so call
+    /// this. A file cut short (a killed run) has no footer and is, by
+    /// design, an error for [`read_recording`].
     pub fn finish(self) -> Result<(), RecordError> {
         let Sink {
             path, mut writer, ..
