@@ -67,6 +67,9 @@ pub struct RunMeta {
     pub sensor_names: Vec<String>,
     /// Actuator names, in frame order.
     pub actuator_names: Vec<String>,
+    /// The life-state blob the run started from (`rig run --life`), kept
+    /// as an MCAP attachment so a replay needs nothing else.
+    pub initial_life: Option<Vec<u8>>,
 }
 
 /// One tick as a replay needs it.
@@ -324,6 +327,8 @@ fn station_name(s: StationState) -> &'static str {
 /// Names of the metadata records and their keys, shared by writer and reader.
 const META_SCENARIO: &str = "scenario";
 const META_RUN: &str = "run";
+/// Name of the attachment holding the starting life-state blob.
+const INITIAL_LIFE: &str = "initial_life";
 
 /// Uncompressed chunk size: large enough for zstd to do well, small enough
 /// that memory stays flat.
@@ -434,6 +439,17 @@ impl TelemetryWriter {
                 .write_metadata(&Metadata {
                     name: name.into(),
                     metadata,
+                })
+                .map_err(mcap_err)?;
+        }
+        if let Some(blob) = &meta.initial_life {
+            writer
+                .attach(&mcap::Attachment {
+                    log_time: 0,
+                    create_time: 0,
+                    name: INITIAL_LIFE.into(),
+                    media_type: "application/octet-stream".into(),
+                    data: std::borrow::Cow::Borrowed(blob),
                 })
                 .map_err(mcap_err)?;
         }
@@ -644,6 +660,7 @@ fn parse_recording(mut input: impl Read, path: &Path) -> Result<Recording, Recor
     let mut scenario: Option<BTreeMap<String, String>> = None;
     let mut run: Option<BTreeMap<String, String>> = None;
     let mut footer_seen = false;
+    let mut initial_life = None;
 
     while let Some(event) = reader.next_event() {
         match event.map_err(mcap_err)? {
@@ -690,6 +707,9 @@ fn parse_recording(mut input: impl Read, path: &Path) -> Result<Recording, Recor
                     },
                     Record::Metadata(m) if m.name == META_SCENARIO => scenario = Some(m.metadata),
                     Record::Metadata(m) if m.name == META_RUN => run = Some(m.metadata),
+                    Record::Attachment { header, data, .. } if header.name == INITIAL_LIFE => {
+                        initial_life = Some(data.into_owned());
+                    }
                     Record::Footer(_) => footer_seen = true,
                     _ => {}
                 }
@@ -734,6 +754,7 @@ fn parse_recording(mut input: impl Read, path: &Path) -> Result<Recording, Recor
         fingerprint,
         sensor_names: names("sensor_names")?,
         actuator_names: names("actuator_names")?,
+        initial_life,
     };
     Ok(Recording {
         meta,

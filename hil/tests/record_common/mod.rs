@@ -21,6 +21,7 @@ pub fn meta() -> RunMeta {
         fingerprint: 0xdead_beef,
         sensor_names: vec!["battery_mv".into(), "range_mm".into(), "light".into()],
         actuator_names: vec!["motor_left".into(), "motor_right".into()],
+        initial_life: Some(vec![1, 2, 3, 0, 255]),
     }
 }
 

@@ -1,0 +1,65 @@
+//! The `rig` command line: definitions only, no logic.
+
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand};
+
+/// Runs the organism firmware in its digital twin.
+#[derive(Debug, Parser)]
+#[command(name = "rig", version, about)]
+pub struct Args {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The rig's commands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run a scenario and write summary.json, telemetry.mcap, report.html and junit.xml.
+    Run {
+        /// The scenario file (TOML).
+        scenario: PathBuf,
+        /// Output directory [default: out/<scenario name>/].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override the scenario's seed.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Override the scenario's duration, simulated seconds.
+        #[arg(long = "duration-s")]
+        duration_s: Option<f64>,
+        /// Start from this life-state file (if it exists) and save the life back to it.
+        #[arg(long)]
+        life: Option<PathBuf>,
+        /// Hide the progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Validate a scenario without running it.
+    Check {
+        /// The scenario file (TOML).
+        scenario: PathBuf,
+    },
+    /// Feed a recording's sensor frames back to the firmware and verify its actions.
+    Replay {
+        /// A telemetry.mcap written by `rig run`.
+        recording: PathBuf,
+    },
+    /// Life-state files.
+    Life {
+        /// What to do with it.
+        #[command(subcommand)]
+        command: LifeCommand,
+    },
+}
+
+/// `rig life …`
+#[derive(Debug, Subcommand)]
+pub enum LifeCommand {
+    /// Show version, age, fingerprint, memory fill and physiology.
+    Inspect {
+        /// The life-state file.
+        path: PathBuf,
+    },
+}

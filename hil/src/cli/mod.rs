@@ -1,0 +1,244 @@
+//! The `rig` command: parse, dispatch, print, and map results to exit codes.
+//!
+//! Errors print their first line naming the file, key or byte at fault,
+//! then `caused by:` lines, then a `hint:`.
+
+pub mod args;
+pub mod progress;
+
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+
+use clap::Parser;
+
+use crate::error::RigError;
+use crate::exit;
+use crate::link::native::NativeLink;
+use crate::lockstep::{self, RunOptions};
+use crate::replay;
+use crate::scenario::Scenario;
+use args::{Args, Command, LifeCommand};
+
+/// Runs the command line `argv` and returns the exit code.
+pub fn main_with(argv: impl IntoIterator<Item = std::ffi::OsString>) -> u8 {
+    let args = match Args::try_parse_from(argv) {
+        Ok(a) => a,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() {
+                exit::BAD_INPUT
+            } else {
+                exit::SUCCESS
+            };
+        }
+    };
+    match dispatch(args.command) {
+        Ok(code) => code,
+        Err(e) => {
+            report_error(&e);
+            e.exit_code()
+        }
+    }
+}
+
+fn report_error(e: &RigError) {
+    let mut err = std::io::stderr().lock();
+    let _ = writeln!(err, "error: {e}");
+    let mut source = std::error::Error::source(e);
+    while let Some(cause) = source {
+        let _ = writeln!(err, "caused by: {cause}");
+        source = cause.source();
+    }
+    if let Some(hint) = e.hint() {
+        let _ = writeln!(err, "hint: {hint}");
+    }
+}
+
+fn dispatch(command: Command) -> Result<u8, RigError> {
+    match command {
+        Command::Run {
+            scenario,
+            out,
+            seed,
+            duration_s,
+            life,
+            quiet,
+        } => run(
+            &scenario,
+            out,
+            seed,
+            duration_s,
+            life,
+            !quiet && std::io::stderr().is_terminal(),
+        ),
+        Command::Check { scenario } => check(&scenario),
+        Command::Replay { recording } => {
+            let outcome = replay::replay(&recording)?;
+            println!("{outcome}");
+            Ok(if outcome.identical() {
+                exit::SUCCESS
+            } else {
+                exit::EXPECTATION_FAILED
+            })
+        }
+        Command::Life {
+            command: LifeCommand::Inspect { path },
+        } => inspect(&path),
+    }
+}
+
+/// `rig run`.
+fn run(
+    path: &Path,
+    out: Option<PathBuf>,
+    seed: Option<u64>,
+    duration_s: Option<f64>,
+    life: Option<PathBuf>,
+    progress: bool,
+) -> Result<u8, RigError> {
+    let scenario = Scenario::load(path)?.with_overrides(seed, duration_s)?;
+    check_summary_fields(&scenario)?;
+    let out_dir = out.unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
+    let mut link = NativeLink::new(snapshot_ticks(&scenario))?;
+    let outcome = lockstep::run(
+        &scenario,
+        &mut link,
+        &RunOptions {
+            out_dir: out_dir.clone(),
+            life,
+            progress,
+        },
+    )?;
+    let s = &outcome.summary;
+    println!(
+        "{}: {:.0} s simulated in {:.1} s ({:.0}× real time), {} dock contacts, {} brownouts, {} rescues, final SoC {:.2}",
+        s.scenario,
+        s.sim_s,
+        s.wall_s,
+        s.real_time_factor,
+        s.dock_contacts,
+        s.brownouts,
+        s.rescues,
+        s.final_soc
+    );
+    for e in &s.expectations {
+        println!(
+            "  {} {}: {}",
+            if e.passed { "pass" } else { "FAIL" },
+            e.name,
+            e.detail
+        );
+    }
+    println!(
+        "open {} (telemetry.mcap opens in Foxglove)",
+        out_dir.join("report.html").display()
+    );
+    Ok(if outcome.passed {
+        exit::SUCCESS
+    } else {
+        exit::EXPECTATION_FAILED
+    })
+}
+
+/// Snapshot period of a scenario, in ticks.
+pub fn snapshot_ticks(scenario: &Scenario) -> u32 {
+    (scenario.run.snapshot_every_s * f64::from(scenario.run.tick_hz))
+        .round()
+        .max(1.0) as u32
+}
+
+/// Refuses `summary.<field>` expectations naming no summary field before a
+/// long run, rather than failing them at its end.
+fn check_summary_fields(scenario: &Scenario) -> Result<(), RigError> {
+    for field in scenario.summary_fields() {
+        if !crate::record::summary::Summary::FIELDS.contains(&field) {
+            return Err(RigError::Body(format!(
+                "{}: an expectation compares `summary.{field}`, which summary.json does not have; fields: {}",
+                scenario.origin,
+                crate::record::summary::Summary::FIELDS.join(", ")
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// `rig check`.
+fn check(path: &Path) -> Result<u8, RigError> {
+    let scenario = Scenario::load(path)?;
+    let config = scenario
+        .config::<{ crate::body_adapter::SENSORS }, { crate::body_adapter::ACTUATORS }>()?;
+    scenario.wiring::<{ crate::body_adapter::SENSORS }, { crate::body_adapter::ACTUATORS }>()?;
+    check_summary_fields(&scenario)?;
+    emergent_twin::world::World::new(scenario.world.clone(), 0)?;
+    println!(
+        "{}: ok — {} s at {} Hz ({} Hz physics), {} sensor and {} actuator channels, {} perturbations, {} expectations",
+        path.display(),
+        scenario.run.duration_s,
+        scenario.run.tick_hz,
+        scenario.run.physics_hz,
+        config.schema.sensors.len(),
+        config.schema.actuators.len(),
+        scenario.perturbations.len(),
+        scenario.expectations.len()
+    );
+    Ok(exit::SUCCESS)
+}
+
+/// `rig life inspect`.
+fn inspect(path: &Path) -> Result<u8, RigError> {
+    use emergent_firmware::board::couplings::reference_config;
+    use emergent_firmware::life_state;
+    use emergent_firmware::organism::coupling::Variable;
+
+    let blob = std::fs::read(path).map_err(|e| RigError::Input {
+        path: path.to_path_buf(),
+        source: e,
+    })?;
+    let header = life_state::read_header(&mut &blob[..]).map_err(|e| RigError::Life {
+        path: path.to_path_buf(),
+        source: crate::link::LinkError::LifeState(e),
+    })?;
+    let config = reference_config(0).map_err(|e| RigError::Body(format!("{e:?}")))?;
+    let mut organism = Box::new(crate::link::native::NativeOrganism::new());
+    organism
+        .configure(&config)
+        .map_err(|e| RigError::Body(format!("{e:?}")))?;
+    let report =
+        life_state::restore(&mut *organism, &mut &blob[..]).map_err(|e| RigError::Life {
+            path: path.to_path_buf(),
+            source: crate::link::LinkError::LifeState(e),
+        })?;
+    let life = organism.life();
+    println!("{}", path.display());
+    println!("  version      {}", header.version);
+    println!("  sequence     {}", header.sequence);
+    println!(
+        "  fingerprint  {:08x} ({})",
+        header.fingerprint,
+        if report.remapped {
+            "another body; remapped onto the reference body"
+        } else {
+            "the reference body"
+        }
+    );
+    println!(
+        "  age          {} ticks ({} at 20 Hz)",
+        life.age,
+        progress::clock(f64::from(life.age) / 20.0)
+    );
+    println!(
+        "  memory       {} / {} contingencies, {} / {} place cells",
+        life.memory.occupied(),
+        life.memory.capacity(),
+        life.spatial.occupied(),
+        emergent_firmware::organism::spatial_memory::PLACE_CELLS
+    );
+    for v in Variable::ALL {
+        println!(
+            "  {:<12} {:.3}",
+            format!("{v:?}").to_lowercase(),
+            life.physiology.get(v).to_num::<f64>()
+        );
+    }
+    Ok(exit::SUCCESS)
+}

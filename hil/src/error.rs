@@ -1,0 +1,93 @@
+//! The rig's errors, and which exit code each one means.
+//!
+//! Exit codes (see [`crate::exit`]): 2 for bad input (a scenario, a body, a
+//! life-state file), 3 for the environment (files that cannot be written, a
+//! link that fails). An expectation that fails is not an error: it is a
+//! result, exit 1.
+
+use std::path::PathBuf;
+
+use crate::exit;
+
+/// Everything that can stop a rig command.
+#[derive(Debug, thiserror::Error)]
+pub enum RigError {
+    /// The scenario is invalid.
+    #[error(transparent)]
+    Scenario(#[from] crate::scenario::ScenarioError),
+    /// The body cannot be built or wired.
+    #[error("body: {0}")]
+    Body(String),
+    /// The twin refused its configuration or a perturbation.
+    #[error("twin: {0}")]
+    World(#[from] emergent_twin::world::WorldError),
+    /// The body adapter cannot serve this body from this twin.
+    #[error(transparent)]
+    Adapter(#[from] crate::body_adapter::AdapterError),
+    /// The firmware's link failed.
+    #[error("link: {0}")]
+    Link(#[from] crate::link::LinkError),
+    /// An output could not be recorded.
+    #[error(transparent)]
+    Record(#[from] crate::record::RecordError),
+    /// A recording to replay is unreadable or damaged.
+    #[error("not a recording this rig can replay")]
+    BadRecording(#[source] crate::record::RecordError),
+    /// An input file could not be read.
+    #[error("{}: cannot read", path.display())]
+    Input {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// An output could not be written.
+    #[error("{}: cannot write", path.display())]
+    Output {
+        /// The file or directory.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// A life-state file does not restore.
+    #[error("{}: not a life state this firmware can restore", path.display())]
+    Life {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: crate::link::LinkError,
+    },
+}
+
+impl RigError {
+    /// The process exit code for this error.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            Self::Scenario(_)
+            | Self::Body(_)
+            | Self::World(_)
+            | Self::Adapter(_)
+            | Self::Input { .. }
+            | Self::Life { .. }
+            | Self::BadRecording(_) => exit::BAD_INPUT,
+            Self::Link(_) | Self::Record(_) | Self::Output { .. } => exit::ENVIRONMENT,
+        }
+    }
+
+    /// The fix to suggest, where one is known.
+    pub fn hint(&self) -> Option<String> {
+        match self {
+            Self::Scenario(e) => e.hint().map(str::to_owned),
+            Self::Input { .. } => Some("check the path; scenarios ship in scenarios/".into()),
+            Self::Output { .. } => Some("choose a writable directory with --out".into()),
+            Self::Life { .. } => {
+                Some("delete the file to start a new life, or pass another --life".into())
+            }
+            Self::Body(_) => {
+                Some("list sensor channels by their reference-body names in [body]".into())
+            }
+            Self::Record(e) | Self::BadRecording(e) => Some(e.hint().into()),
+            _ => None,
+        }
+    }
+}

@@ -1,0 +1,31 @@
+//! # emergent-hil
+//!
+//! The rig: it puts the organism's real firmware into the twin and runs a
+//! life in lockstep virtual time, then shows and checks what happened.
+//!
+//! - [`scenario`]: TOML scenarios, validated with errors that name the file,
+//!   line and key; [`expectation`]: the temporal predicates they assert;
+//! - [`peripherals`] and [`body_adapter`]: virtual I²C devices, ADC
+//!   channels, pins and PWM outputs backed by the twin's readings, read by
+//!   the firmware's own drivers;
+//! - [`link`]: where the firmware runs (native today);
+//! - [`lockstep`]: the loop; [`power`]: brownouts, flash and rescues;
+//! - [`record`]: telemetry (MCAP), `summary.json`, `report.html`,
+//!   `junit.xml`; [`replay`];
+//! - [`cli`]: the `rig` command.
+//!
+//! What it must not do: let anything but sensor frames reach the firmware.
+//! Ground truth goes to recordings and expectations only.
+
+pub mod body_adapter;
+pub mod cli;
+pub mod error;
+pub mod exit;
+pub mod expectation;
+pub mod link;
+pub mod lockstep;
+pub mod peripherals;
+pub mod record;
+pub mod replay;
+pub mod scenario;
+pub mod signals;

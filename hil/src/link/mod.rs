@@ -1,0 +1,83 @@
+//! Where the firmware runs. The rig talks to it only through [`Link`]:
+//! configure it, hand it a sensor frame, get the action frame of the same
+//! tick back, cut and restore its power, and move its life state in and
+//! out. A serial backend slots in beside the native one.
+//!
+//! What a link must not do: pass anything to the firmware but the run's
+//! configuration, sensor frames and life-state blobs.
+
+pub mod native;
+
+use emergent_firmware::frame::{ActionFrame, SensorFrame};
+use emergent_firmware::organism::OrganismConfig;
+
+use crate::body_adapter::{ACTUATORS, SENSORS};
+
+/// What the firmware exposes of one tick beside its action, for telemetry
+/// only. A backend that cannot see inside the board leaves it `None`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Introspection {
+    /// Physiology, in [`crate::signals::VARIABLES`] order.
+    pub physiology: [f32; 7],
+    /// Drives, same order.
+    pub drives: [f32; 7],
+    /// Noise scale.
+    pub fuzz: f32,
+}
+
+/// The answer to one sensor frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TickAnswer {
+    /// The action frame, with the tick's measured cost.
+    pub action: ActionFrame<ACTUATORS>,
+    /// Inside view, where the backend has one.
+    pub introspection: Option<Introspection>,
+}
+
+/// What a boot did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Boot {
+    /// Whether a flash snapshot was restored.
+    pub restored: bool,
+    /// Organism age after the boot, ticks.
+    pub age_ticks: u32,
+}
+
+/// Why a link failed.
+#[derive(Debug, thiserror::Error)]
+pub enum LinkError {
+    /// The board refused the configuration.
+    #[error("the board refused the configuration: {0}")]
+    Configuration(String),
+    /// A tick was asked of an unpowered or unconfigured board.
+    #[error("the board is not running (unpowered or unconfigured)")]
+    NotRunning,
+    /// A life-state blob could not be restored.
+    #[error("the life state could not be restored: {0:?}")]
+    LifeState(emergent_firmware::life_state::DecodeError),
+}
+
+/// A place the firmware runs.
+pub trait Link {
+    /// Configures a run; the board starts a newborn life (or restores its
+    /// flash snapshot if `restore` and one exists).
+    fn configure(&mut self, config: &OrganismConfig<SENSORS, ACTUATORS>)
+    -> Result<Boot, LinkError>;
+
+    /// One lockstep tick.
+    fn tick(&mut self, frame: &SensorFrame<SENSORS>) -> Result<TickAnswer, LinkError>;
+
+    /// The supply fails: RAM is lost, flash is kept (a write under way may
+    /// be torn).
+    fn power_off(&mut self);
+
+    /// The supply returns: the board boots and restores its newest valid
+    /// snapshot.
+    fn power_on(&mut self) -> Result<Boot, LinkError>;
+
+    /// The whole life state as a blob.
+    fn life_state(&mut self) -> Result<Vec<u8>, LinkError>;
+
+    /// Replaces the life with one from a blob.
+    fn restore_life(&mut self, blob: &[u8]) -> Result<(), LinkError>;
+}

@@ -1,0 +1,222 @@
+//! What a tick leaves behind for observers: the record every recording,
+//! report and expectation reads, and the names by which expectations ask
+//! for its signals.
+//!
+//! Signal names:
+//! - a sensor channel by its schema name (`battery_mv`), in raw counts;
+//! - `action.<actuator name>` in counts;
+//! - `physiology.<variable>` and `drive.<variable>` (`energy`, `fatigue`,
+//!   `safety`, `arousal`, `curiosity`, `boredom`, `social`), 0..1;
+//! - `fuzz`;
+//! - ground truth: `truth.x_m`, `truth.y_m`, `truth.yaw_deg`, `truth.soc`,
+//!   `truth.contact` (0/1), `truth.pin_compression_m` (the smaller of the
+//!   two pins), `truth.charge_current_a`, `truth.battery_v`,
+//!   `truth.station_state` (0 idle, 1 charging, 2 full, 3 fault),
+//!   `truth.powered` (0/1).
+//!
+//! Invariant: nothing here flows back into the firmware.
+
+use serde::{Deserialize, Serialize};
+
+/// Physiology variable names, in the firmware's order.
+pub const VARIABLES: [&str; 7] = [
+    "energy",
+    "fatigue",
+    "safety",
+    "arousal",
+    "curiosity",
+    "boredom",
+    "social",
+];
+
+/// The station's state as a number, for plots and predicates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum StationState {
+    /// Waiting for a robot.
+    Idle = 0,
+    /// Charging.
+    Charging = 1,
+    /// Charge terminated.
+    Full = 2,
+    /// A protection tripped.
+    Fault = 3,
+}
+
+/// Ground truth of one tick: for observers only.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Truth {
+    /// Robot position, metres.
+    pub x_m: f32,
+    /// Robot position, metres.
+    pub y_m: f32,
+    /// Robot heading, degrees.
+    pub yaw_deg: f32,
+    /// State of charge, 0..1.
+    pub soc: f32,
+    /// Electrical contact on both pins.
+    pub contact: bool,
+    /// Compression of each pin, metres.
+    pub pin_compression_m: [f32; 2],
+    /// Spring force of each pin, newtons.
+    pub pin_force_n: [f32; 2],
+    /// Current from the dock into the robot, amperes.
+    pub charge_current_a: f32,
+    /// Cell terminal voltage, volts.
+    pub battery_v: f32,
+    /// The station controller's state.
+    pub station_state: StationState,
+    /// Whether the robot's electronics are powered.
+    pub powered: bool,
+}
+
+/// One tick as observed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TickRecord {
+    /// Virtual time, ticks since the run started.
+    pub tick: u32,
+    /// Virtual time, seconds.
+    pub sim_s: f64,
+    /// The sensor frame the firmware got (empty while unpowered).
+    pub sensors: Vec<i16>,
+    /// The action frame it answered (empty while unpowered).
+    pub actions: Vec<i16>,
+    /// Physiology, in [`VARIABLES`] order.
+    pub physiology: [f32; 7],
+    /// Drives, in [`VARIABLES`] order.
+    pub drives: [f32; 7],
+    /// The noise scale of the tick.
+    pub fuzz: f32,
+    /// Ground truth.
+    pub truth: Truth,
+}
+
+/// Something that happened between ticks.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Event {
+    /// The tick it happened at.
+    pub tick: u32,
+    /// What happened.
+    pub kind: EventKind,
+}
+
+/// Kinds of [`Event`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum EventKind {
+    /// The cell browned out: the firmware lost power and RAM.
+    Brownout,
+    /// The firmware booted (at the start, or after a brownout).
+    Boot {
+        /// Whether a life-state snapshot was restored.
+        restored: bool,
+    },
+    /// A caretaker helped.
+    Rescue {
+        /// What they did.
+        how: String,
+    },
+    /// A scenario perturbation took effect.
+    Perturbation {
+        /// Its description.
+        what: String,
+    },
+    /// Electrical contact with the dock began.
+    DockContact,
+    /// Electrical contact with the dock ended.
+    DockRelease,
+    /// The bumper closed.
+    Collision,
+}
+
+/// Looks signals up by name in tick records of one body.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SignalNames {
+    sensors: Vec<String>,
+    actuators: Vec<String>,
+}
+
+impl SignalNames {
+    /// Names for a body with these sensor and actuator channel names.
+    pub fn new(sensors: Vec<String>, actuators: Vec<String>) -> Self {
+        Self { sensors, actuators }
+    }
+
+    /// Every name [`Self::value`] answers, for error messages.
+    pub fn all(&self) -> Vec<String> {
+        let mut names = self.sensors.clone();
+        names.extend(self.actuators.iter().map(|a| format!("action.{a}")));
+        for v in VARIABLES {
+            names.push(format!("physiology.{v}"));
+            names.push(format!("drive.{v}"));
+        }
+        names.push("fuzz".into());
+        for t in [
+            "x_m",
+            "y_m",
+            "yaw_deg",
+            "soc",
+            "contact",
+            "pin_compression_m",
+            "charge_current_a",
+            "battery_v",
+            "station_state",
+            "powered",
+        ] {
+            names.push(format!("truth.{t}"));
+        }
+        names
+    }
+
+    /// Whether `name` is a signal of this body.
+    pub fn knows(&self, name: &str) -> bool {
+        self.all().iter().any(|n| n == name)
+    }
+
+    /// The value of signal `name` in `r`; `None` for an unknown name or a
+    /// channel with no value this tick (firmware unpowered).
+    pub fn value(&self, r: &TickRecord, name: &str) -> Option<f64> {
+        let index = |list: &[String], n: &str| list.iter().position(|x| x == n);
+        if let Some(rest) = name.strip_prefix("action.") {
+            return index(&self.actuators, rest)
+                .and_then(|i| r.actions.get(i))
+                .map(|v| f64::from(*v));
+        }
+        if let Some(rest) = name.strip_prefix("physiology.") {
+            return VARIABLES
+                .iter()
+                .position(|v| *v == rest)
+                .map(|i| f64::from(r.physiology[i]));
+        }
+        if let Some(rest) = name.strip_prefix("drive.") {
+            return VARIABLES
+                .iter()
+                .position(|v| *v == rest)
+                .map(|i| f64::from(r.drives[i]));
+        }
+        if let Some(rest) = name.strip_prefix("truth.") {
+            let t = &r.truth;
+            let b = |x: bool| if x { 1.0 } else { 0.0 };
+            return Some(match rest {
+                "x_m" => f64::from(t.x_m),
+                "y_m" => f64::from(t.y_m),
+                "yaw_deg" => f64::from(t.yaw_deg),
+                "soc" => f64::from(t.soc),
+                "contact" => b(t.contact),
+                "pin_compression_m" => {
+                    f64::from(t.pin_compression_m[0].min(t.pin_compression_m[1]))
+                }
+                "charge_current_a" => f64::from(t.charge_current_a),
+                "battery_v" => f64::from(t.battery_v),
+                "station_state" => f64::from(t.station_state as u8),
+                "powered" => b(t.powered),
+                _ => return None,
+            });
+        }
+        if name == "fuzz" {
+            return Some(f64::from(r.fuzz));
+        }
+        index(&self.sensors, name)
+            .and_then(|i| r.sensors.get(i))
+            .map(|v| f64::from(*v))
+    }
+}
