@@ -1,29 +1,23 @@
-//! # emergent-qemu
+//! The board image: the firmware agent serving the serial link on the
+//! `virt` UART (see the library's docs). `rig run --backend qemu` boots it.
 //!
-//! A bare-metal RV32IMC image of the organism for QEMU `virt`. Today it
-//! proves that the firmware core links for the target with no global
-//! allocator: the organism lives in a `static`, is configured with the
-//! reference body in place, lives a synthetic life, and reports a checksum
-//! of its actions on the `virt` UART.
-//!
-//! The host build lives the same life and prints the same line, so the two
-//! can be compared. It must not know the twin or the rig.
+//! The host build only says where the real one is built.
 #![cfg_attr(target_os = "none", no_std)]
 #![cfg_attr(target_os = "none", no_main)]
 
-mod synthetic_life;
+#[cfg(target_os = "none")]
+use panic_halt as _;
 
 #[cfg(target_os = "none")]
-mod bare_metal;
+#[riscv_rt::entry]
+fn main() -> ! {
+    emergent_qemu::board::serve()
+}
 
 #[cfg(not(target_os = "none"))]
 fn main() {
-    let mut organism = Box::new(synthetic_life::Body::new());
-    match synthetic_life::live(&mut organism) {
-        Some(sum) => println!(
-            "emergent-qemu: {} ticks, action checksum {sum:08x}",
-            synthetic_life::TICKS
-        ),
-        None => println!("emergent-qemu: the reference configuration was refused"),
-    }
+    eprintln!(
+        "emergent-qemu is a bare-metal image: cargo build -p emergent-qemu --release --target riscv32imc-unknown-none-elf"
+    );
+    std::process::exit(2);
 }

@@ -11,8 +11,12 @@ use emergent_firmware::organism::Organism;
 /// Ticks of the synthetic life.
 pub const TICKS: u32 = 2000;
 
-/// The organism of the image.
-pub type Body = Organism<SENSORS, ACTUATORS, 1024>;
+/// Contingency capacity of the image's organism, as in the rig's native
+/// build, so both backends run the same organism.
+pub const CAPACITY: usize = 1024;
+
+/// The organism of the image (both binaries).
+pub type Body = Organism<SENSORS, ACTUATORS, CAPACITY>;
 
 /// Configures `organism` in place and lives [`TICKS`] ticks; returns the
 /// checksum of the actions, or `None` if the configuration was refused.
