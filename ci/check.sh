@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Formatting, lints, the README's test command, and the bare-metal image.
+# Formatting, lints, the README's test command, and the bare-metal images.
 set -euo pipefail
 
 echo "::: fmt"
@@ -15,3 +15,5 @@ echo "::: firmware for the ESP32-C3 target (no std may leak in)"
 cargo build -p emergent-firmware -p emergent-station --release --target riscv32imc-unknown-none-elf
 
 ci/rv32-image.sh
+
+ci/esp32c3-image.sh

@@ -14,3 +14,12 @@ if [ ${#need[@]} -gt 0 ]; then
   apt-get update -qq
   apt-get install -y -qq "${need[@]}"
 fi
+
+# espflash turns the ESP32-C3 ELF into a flashable image (ci/esp32c3-image.sh)
+# and flashes boards (`rig flash`). Pinned to the release of esp-hal 1.2's
+# era; serial support without libudev (serialport's default off), so no
+# libudev-dev is needed. Skipped when the pinned version is present.
+espflash_version=4.7.0
+if [ "$(espflash --version 2>/dev/null)" != "espflash $espflash_version" ]; then
+  cargo install espflash --version "$espflash_version" --locked --no-default-features --features cli
+fi
