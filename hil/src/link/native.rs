@@ -10,6 +10,7 @@ use emergent_firmware::frame::SensorFrame;
 use emergent_firmware::life_state;
 use emergent_firmware::organism::{Organism, OrganismConfig};
 use emergent_firmware::snapshot::{self, SnapshotLayout, SnapshotWriter};
+use emergent_firmware::wire;
 use emergent_twin::flash::RobotFlash;
 
 use super::{Boot, Introspection, Link, LinkError, TickAnswer};
