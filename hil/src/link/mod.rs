@@ -6,7 +6,9 @@
 //! What a link must not do: pass anything to the firmware but the run's
 //! configuration, sensor frames and life-state blobs.
 
+pub mod board_emu;
 pub mod native;
+pub mod serial;
 
 use emergent_firmware::frame::{ActionFrame, SensorFrame};
 use emergent_firmware::organism::OrganismConfig;
@@ -55,6 +57,42 @@ pub enum LinkError {
     /// A life-state blob could not be restored.
     #[error("the life state could not be restored: {0:?}")]
     LifeState(emergent_firmware::life_state::DecodeError),
+    /// The board cannot run this scenario: another protocol version, or a
+    /// build too small for the body. Bad input, not a link fault.
+    #[error("the board cannot run this body: {0}")]
+    BoardIncompatible(String),
+    /// The board did not answer, through every retransmission.
+    #[error("the board is silent: no {waiting_for} after {attempts} attempts of {timeout_ms} ms")]
+    Silent {
+        /// What the host was waiting for.
+        waiting_for: &'static str,
+        /// Transmissions made.
+        attempts: u32,
+        /// Wait after each, milliseconds.
+        timeout_ms: u64,
+    },
+    /// The port failed or closed (a cable pulled, a board process gone).
+    #[error("the serial port was lost")]
+    PortLost(#[source] std::io::Error),
+    /// The board refused a message it should have taken.
+    #[error("the board refused a message: {code:?} (context {context})")]
+    BoardRefused {
+        /// The board's reason.
+        code: emergent_firmware::wire::ErrorCode,
+        /// Where, as the board reports it.
+        context: u32,
+    },
+    /// A message did not encode (a body beyond the wire maxima).
+    #[error("a message does not fit the wire format: {0:?}")]
+    Encode(emergent_firmware::wire::WireError),
+}
+
+impl LinkError {
+    /// Whether the error is the scenario's fault (exit 2) rather than the
+    /// link's (exit 3).
+    pub fn is_bad_input(&self) -> bool {
+        matches!(self, Self::BoardIncompatible(_))
+    }
 }
 
 /// A place the firmware runs.

@@ -1,0 +1,627 @@
+//! The serial backend: the firmware's board-side agent at the far end of a
+//! byte stream (a UART, a pseudo-terminal to `rig board-emu` or QEMU), driven
+//! in lockstep through the wire messages of [`emergent_firmware::wire`].
+//!
+//! What it must not know: what is at the far end, or the organism's state.
+//! It sees only frames, and keeps the last life-state snapshot on the host
+//! (the board holds at most one blob, and loses it with its RAM).
+//!
+//! Lockstep rules, mirroring the agent's (see [`emergent_firmware::agent`]):
+//! - each tick sends one sensor frame with the next `seq` and waits for the
+//!   action frame of that `seq`; actions of other `seq`s are late answers to
+//!   retransmissions and are dropped;
+//! - a timeout, a frame that does not decode, or the board's `BadFrame`
+//!   answer retransmits the same frame; the board answers a repeated `seq`
+//!   from its cache, so a retransmission never ticks the organism twice;
+//! - an unexpected hello (the board reset) makes the host reconfigure the
+//!   board if it lost its configuration, put the last snapshot back, reset it
+//!   with `restore_snapshot`, and send the current frame again;
+//! - a board that stays silent for [`SerialOptions::max_attempts`] timeouts,
+//!   or a port that fails, is a [`LinkError`], never a hang.
+//!
+//! Invariants: wall time is read only for reply deadlines, so timeouts
+//! change how long a run takes, never its action stream; every message the
+//! host sends fits [`MAX_FRAME_LEN`]; nothing here panics on board input.
+
+use std::io::{ErrorKind, Read, Write};
+use std::time::{Duration, Instant};
+
+use emergent_firmware::agent::{Accumulated, FrameAccumulator, Transfer, TransferStep};
+use emergent_firmware::frame::SensorFrame;
+use emergent_firmware::life_state;
+use emergent_firmware::organism::OrganismConfig;
+use emergent_firmware::wire::{
+    self, BoardMessage, CHUNK_LEN, ErrorCode, Hello, HostMessage, MAX_CONFIG_LEN, MAX_FRAME_LEN,
+    SensorFrameMsg, TransferChunk,
+};
+
+use super::{Boot, Link, LinkError, TickAnswer};
+use crate::body_adapter::{ACTUATORS, SENSORS};
+
+/// A bidirectional byte stream whose reads give up after a short timeout
+/// (returning [`ErrorKind::TimedOut`] or [`ErrorKind::WouldBlock`]) rather
+/// than block for ever: a serial port, a pty, or a fault-injecting wrapper.
+pub trait ByteStream: Read + Write + Send {}
+
+impl<T: Read + Write + Send + ?Sized> ByteStream for T {}
+
+/// How patient the host is with the board.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SerialOptions {
+    /// How long to wait for an answer before retransmitting, milliseconds.
+    pub reply_timeout_ms: u64,
+    /// Transmissions of one message before the board counts as silent.
+    pub max_attempts: u32,
+    /// Ticks between the host's life-state snapshots (the scenario's
+    /// snapshot period); a board reset falls back to the latest one.
+    pub snapshot_every_ticks: u32,
+}
+
+impl Default for SerialOptions {
+    fn default() -> Self {
+        Self {
+            reply_timeout_ms: 200,
+            max_attempts: 10,
+            snapshot_every_ticks: 600,
+        }
+    }
+}
+
+/// How the link has fared, for the run's report.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SerialStats {
+    /// Sensor frames answered.
+    pub ticks: u64,
+    /// Messages sent again after a timeout or a damaged answer.
+    pub retransmissions: u64,
+    /// Frames from the board that failed to decode.
+    pub bad_frames: u64,
+    /// Unexpected hellos survived (board resets).
+    pub board_resets: u64,
+    /// Snapshots taken from the board.
+    pub snapshots: u64,
+    /// Log lines the board sent.
+    pub logs: u64,
+}
+
+/// Read granularity of the port: short, so deadlines are kept closely.
+const POLL_TIMEOUT: Duration = Duration::from_millis(5);
+
+/// The firmware on a board at the end of a byte stream.
+pub struct SerialLink {
+    stream: Box<dyn ByteStream>,
+    options: SerialOptions,
+    rx: FrameAccumulator<MAX_FRAME_LEN>,
+    pending: Vec<u8>,
+    pending_at: usize,
+    hello: Hello,
+    config: Option<Vec<u8>>,
+    fingerprint: u32,
+    active_sensors: usize,
+    seq: u32,
+    snapshot: Option<Vec<u8>>,
+    powered: bool,
+    stats: SerialStats,
+}
+
+/// What arrived while waiting for an answer.
+enum Incoming {
+    Message(BoardMessage<ACTUATORS>),
+    Garbage,
+    TimedOut,
+}
+
+impl SerialLink {
+    /// Opens a link over a serial port: sets its read timeout and shakes
+    /// hands (see [`Self::over`]).
+    pub fn open(
+        mut port: Box<dyn serialport::SerialPort>,
+        options: SerialOptions,
+    ) -> Result<Self, LinkError> {
+        port.set_timeout(POLL_TIMEOUT)
+            .map_err(|e| LinkError::PortLost(std::io::Error::other(e)))?;
+        Self::over(Box::new(port), options)
+    }
+
+    /// Opens a link over any byte stream with short read timeouts: asks for
+    /// the board's hello and refuses a board of another protocol version.
+    pub fn over(stream: Box<dyn ByteStream>, options: SerialOptions) -> Result<Self, LinkError> {
+        let mut link = Self {
+            stream,
+            options: SerialOptions {
+                max_attempts: options.max_attempts.max(1),
+                snapshot_every_ticks: options.snapshot_every_ticks.max(1),
+                ..options
+            },
+            rx: FrameAccumulator::new(),
+            pending: vec![0; 256],
+            pending_at: 0,
+            hello: Hello {
+                protocol_version: 0,
+                firmware_version: [0; 3],
+                fingerprint: 0,
+                max_sensors: 0,
+                max_actuators: 0,
+                capacity: 0,
+                capabilities: wire::Capabilities::NONE,
+            },
+            config: None,
+            fingerprint: 0,
+            active_sensors: 0,
+            seq: 0,
+            snapshot: None,
+            powered: true,
+            stats: SerialStats::default(),
+        };
+        link.pending.clear();
+        link.hello = link.request_hello(&HostMessage::RequestHello, "a hello")?;
+        if link.hello.protocol_version != wire::PROTOCOL_VERSION {
+            return Err(LinkError::BoardIncompatible(format!(
+                "the board speaks protocol version {}, this rig version {}",
+                link.hello.protocol_version,
+                wire::PROTOCOL_VERSION
+            )));
+        }
+        Ok(link)
+    }
+
+    /// The board's latest hello: versions, build maxima, capabilities.
+    pub fn hello(&self) -> &Hello {
+        &self.hello
+    }
+
+    /// How the link has fared so far.
+    pub fn stats(&self) -> SerialStats {
+        self.stats
+    }
+
+    /// The snapshot a board reset would fall back to, if one was taken.
+    pub fn last_snapshot(&self) -> Option<&[u8]> {
+        self.snapshot.as_deref()
+    }
+
+    fn reply_timeout(&self) -> Duration {
+        Duration::from_millis(self.options.reply_timeout_ms.max(1))
+    }
+
+    fn send(&mut self, message: &HostMessage<SENSORS>) -> Result<(), LinkError> {
+        let mut frame = [0u8; MAX_FRAME_LEN];
+        let len = wire::encode_host_message(message, &mut frame).map_err(LinkError::Encode)?;
+        let bytes = frame.get(..len).unwrap_or_default();
+        self.stream
+            .write_all(bytes)
+            .and_then(|()| self.stream.flush())
+            .map_err(LinkError::PortLost)
+    }
+
+    /// The next message, a damaged frame, or nothing by `deadline`.
+    fn next(&mut self, deadline: Instant) -> Result<Incoming, LinkError> {
+        loop {
+            while let Some(&byte) = self.pending.get(self.pending_at) {
+                self.pending_at += 1;
+                match self.rx.push(byte) {
+                    Accumulated::Pending => {}
+                    Accumulated::Overflow => {
+                        self.stats.bad_frames += 1;
+                        return Ok(Incoming::Garbage);
+                    }
+                    Accumulated::Frame(_) => {
+                        return Ok(
+                            match wire::decode_board_message::<ACTUATORS>(self.rx.frame_mut()) {
+                                Ok(m) => Incoming::Message(m),
+                                Err(_) => {
+                                    self.stats.bad_frames += 1;
+                                    Incoming::Garbage
+                                }
+                            },
+                        );
+                    }
+                }
+            }
+            if Instant::now() >= deadline {
+                return Ok(Incoming::TimedOut);
+            }
+            self.pending.resize(256, 0);
+            self.pending_at = 0;
+            match self.stream.read(&mut self.pending) {
+                Ok(0) => {
+                    self.pending.clear();
+                    return Err(LinkError::PortLost(std::io::Error::new(
+                        ErrorKind::UnexpectedEof,
+                        "the port closed",
+                    )));
+                }
+                Ok(n) => self.pending.truncate(n),
+                Err(e)
+                    if matches!(
+                        e.kind(),
+                        ErrorKind::TimedOut | ErrorKind::WouldBlock | ErrorKind::Interrupted
+                    ) =>
+                {
+                    self.pending.clear();
+                }
+                Err(e) => {
+                    self.pending.clear();
+                    return Err(LinkError::PortLost(e));
+                }
+            }
+        }
+    }
+
+    /// Sends `message` until the board answers with a hello.
+    fn request_hello(
+        &mut self,
+        message: &HostMessage<SENSORS>,
+        waiting_for: &'static str,
+    ) -> Result<Hello, LinkError> {
+        for attempt in 0..self.options.max_attempts {
+            if attempt > 0 {
+                self.stats.retransmissions += 1;
+            }
+            self.send(message)?;
+            let deadline = Instant::now() + self.reply_timeout();
+            loop {
+                match self.next(deadline)? {
+                    Incoming::TimedOut | Incoming::Garbage => break,
+                    Incoming::Message(BoardMessage::Hello(h)) => return Ok(h),
+                    Incoming::Message(BoardMessage::Error {
+                        code: ErrorCode::BadFrame,
+                        ..
+                    }) => break,
+                    Incoming::Message(BoardMessage::Error { code, context }) => {
+                        return Err(LinkError::BoardRefused { code, context });
+                    }
+                    Incoming::Message(m) => self.note(&m),
+                }
+            }
+        }
+        Err(self.silent(waiting_for))
+    }
+
+    fn silent(&self, waiting_for: &'static str) -> LinkError {
+        LinkError::Silent {
+            waiting_for,
+            attempts: self.options.max_attempts,
+            timeout_ms: self.options.reply_timeout_ms,
+        }
+    }
+
+    fn note(&mut self, message: &BoardMessage<ACTUATORS>) {
+        if matches!(message, BoardMessage::Log { .. }) {
+            self.stats.logs += 1;
+        }
+    }
+
+    /// Sends the configuration in chunks until the board reports it
+    /// configured with this body's fingerprint.
+    fn send_config(&mut self) -> Result<(), LinkError> {
+        let Some(bytes) = self.config.clone() else {
+            return Err(LinkError::NotRunning);
+        };
+        self.transfer(&bytes, Payload::Configuration)
+    }
+
+    /// Moves `payload` to the board in chunks made by `wrap`; returns when
+    /// the board holds it all (a configure ends in `Configured`, a put in
+    /// its final acknowledgement).
+    fn transfer(&mut self, payload: &[u8], kind: Payload) -> Result<(), LinkError> {
+        let waiting_for = match kind {
+            Payload::Configuration => "configure acknowledgements",
+            Payload::Snapshot => "snapshot acknowledgements",
+        };
+        let total_len = payload.len() as u32;
+        let payload_crc = emergent_firmware::CRC32.checksum(payload);
+        let mut offset = 0u32;
+        let mut attempts = 0u32;
+        loop {
+            let end = (offset as usize + CHUNK_LEN).min(payload.len());
+            let piece = payload.get(offset as usize..end).unwrap_or_default();
+            let chunk = TransferChunk {
+                total_len,
+                offset,
+                payload_crc,
+                bytes: heapless::Vec::from_slice(piece).unwrap_or_default(),
+            };
+            if attempts >= self.options.max_attempts {
+                return Err(self.silent(waiting_for));
+            }
+            if attempts > 0 {
+                self.stats.retransmissions += 1;
+            }
+            attempts += 1;
+            self.send(&match kind {
+                Payload::Configuration => HostMessage::Configure(chunk),
+                Payload::Snapshot => HostMessage::SnapshotPut(chunk),
+            })?;
+            let deadline = Instant::now() + self.reply_timeout();
+            loop {
+                match self.next(deadline)? {
+                    Incoming::TimedOut | Incoming::Garbage => break,
+                    Incoming::Message(BoardMessage::Configured { fingerprint }) => {
+                        if fingerprint != self.fingerprint {
+                            return Err(LinkError::Configuration(format!(
+                                "the board configured fingerprint {fingerprint:08x}, the body is {:08x}",
+                                self.fingerprint
+                            )));
+                        }
+                        return Ok(());
+                    }
+                    Incoming::Message(
+                        BoardMessage::ConfigureAck { received_len }
+                        | BoardMessage::SnapshotPutAck { received_len },
+                    ) => {
+                        if received_len >= total_len && kind == Payload::Snapshot {
+                            return Ok(());
+                        }
+                        if received_len > offset {
+                            offset = received_len.min(total_len);
+                            attempts = 0;
+                            break;
+                        }
+                    }
+                    Incoming::Message(BoardMessage::Error {
+                        code: ErrorCode::BadFrame,
+                        ..
+                    }) => break,
+                    Incoming::Message(BoardMessage::Error {
+                        code: ErrorCode::TransferOutOfOrder,
+                        context,
+                    }) => {
+                        offset = context.min(total_len);
+                        break;
+                    }
+                    Incoming::Message(BoardMessage::Error {
+                        code: ErrorCode::ConfigMalformed | ErrorCode::ConfigRejected,
+                        ..
+                    }) => {
+                        return Err(LinkError::Configuration(
+                            "the board refused the configuration it received".into(),
+                        ));
+                    }
+                    Incoming::Message(BoardMessage::Error { code, context }) => {
+                        return Err(LinkError::BoardRefused { code, context });
+                    }
+                    Incoming::Message(m) => self.note(&m),
+                }
+            }
+        }
+    }
+
+    /// Takes a fresh snapshot of the board's organism.
+    fn get_snapshot(&mut self) -> Result<Vec<u8>, LinkError> {
+        let capacity = usize::from(self.hello.capacity);
+        let mut blob = vec![0u8; life_state::max_blob_len(SENSORS, ACTUATORS, capacity)];
+        let mut transfer = Transfer::new();
+        let mut offset = 0u32;
+        let mut attempts = 0u32;
+        loop {
+            if attempts >= self.options.max_attempts {
+                return Err(self.silent("snapshot chunks"));
+            }
+            if attempts > 0 {
+                self.stats.retransmissions += 1;
+            }
+            attempts += 1;
+            self.send(&HostMessage::SnapshotGet { offset })?;
+            let deadline = Instant::now() + self.reply_timeout();
+            loop {
+                match self.next(deadline)? {
+                    Incoming::TimedOut | Incoming::Garbage => break,
+                    Incoming::Message(BoardMessage::SnapshotChunk(chunk)) => {
+                        if chunk.offset != offset {
+                            continue;
+                        }
+                        match transfer.accept(&chunk, &mut blob) {
+                            Ok(
+                                TransferStep::Completed(len) | TransferStep::AlreadyComplete(len),
+                            ) => {
+                                blob.truncate(len as usize);
+                                self.stats.snapshots += 1;
+                                return Ok(blob);
+                            }
+                            Ok(TransferStep::Progress(len)) => {
+                                offset = len;
+                                attempts = 0;
+                                break;
+                            }
+                            Err(refusal) if refusal.code == ErrorCode::TransferTooLarge => {
+                                return Err(LinkError::BoardRefused {
+                                    code: refusal.code,
+                                    context: refusal.context,
+                                });
+                            }
+                            Err(_) => {
+                                // A capture changed under us: start again.
+                                transfer.clear();
+                                offset = 0;
+                                break;
+                            }
+                        }
+                    }
+                    Incoming::Message(BoardMessage::Error {
+                        code: ErrorCode::BadFrame,
+                        ..
+                    }) => break,
+                    Incoming::Message(BoardMessage::Error { code, context }) => {
+                        return Err(LinkError::BoardRefused { code, context });
+                    }
+                    Incoming::Message(m) => self.note(&m),
+                }
+            }
+        }
+    }
+
+    /// Brings a board that has just reset (or powered up) back to the
+    /// host's last snapshot, or to a newborn if none was taken; returns
+    /// whether a snapshot was restored.
+    fn recover(&mut self, hello: Hello) -> Result<bool, LinkError> {
+        self.hello = hello;
+        if hello.fingerprint != self.fingerprint {
+            self.send_config()?;
+        }
+        let restore = match self.snapshot.clone() {
+            Some(blob) => {
+                self.transfer(&blob, Payload::Snapshot)?;
+                true
+            }
+            None => false,
+        };
+        self.hello = self.request_hello(
+            &HostMessage::Reset {
+                restore_snapshot: restore,
+            },
+            "the hello after a reset",
+        )?;
+        Ok(restore)
+    }
+}
+
+/// What a chunked transfer to the board carries.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Payload {
+    Configuration,
+    Snapshot,
+}
+
+impl Link for SerialLink {
+    fn configure(
+        &mut self,
+        config: &OrganismConfig<SENSORS, ACTUATORS>,
+    ) -> Result<Boot, LinkError> {
+        let sensors = config.schema.sensors.len();
+        let actuators = config.schema.actuators.len();
+        if sensors > usize::from(self.hello.max_sensors)
+            || actuators > usize::from(self.hello.max_actuators)
+        {
+            return Err(LinkError::BoardIncompatible(format!(
+                "the body has {sensors} sensor and {actuators} actuator channels; the board's build holds at most {} and {}",
+                self.hello.max_sensors, self.hello.max_actuators
+            )));
+        }
+        let mut bytes = vec![0u8; MAX_CONFIG_LEN];
+        let len = wire::encode_config(config, &mut bytes).map_err(LinkError::Encode)?;
+        bytes.truncate(len);
+        self.config = Some(bytes);
+        self.fingerprint = config.schema.fingerprint();
+        self.active_sensors = sensors;
+        self.snapshot = None;
+        self.send_config()?;
+        // A board still holding this configuration from an earlier run only
+        // acknowledges it; a reset makes the organism a newborn either way.
+        self.hello = self.request_hello(
+            &HostMessage::Reset {
+                restore_snapshot: false,
+            },
+            "the hello after a reset",
+        )?;
+        self.seq = 0;
+        self.stats.ticks = 0;
+        self.powered = true;
+        Ok(Boot {
+            restored: false,
+            age_ticks: 0,
+        })
+    }
+
+    fn tick(&mut self, frame: &SensorFrame<SENSORS>) -> Result<TickAnswer, LinkError> {
+        if !self.powered || self.config.is_none() {
+            return Err(LinkError::NotRunning);
+        }
+        let active = self.active_sensors;
+        self.seq = self.seq.wrapping_add(1);
+        let seq = self.seq;
+        let message = HostMessage::Sensor(SensorFrameMsg::from_frame(seq, frame, active));
+        let mut attempt = 0;
+        let action = 'answered: loop {
+            if attempt >= self.options.max_attempts {
+                return Err(self.silent("an action frame"));
+            }
+            if attempt > 0 {
+                self.stats.retransmissions += 1;
+            }
+            attempt += 1;
+            self.send(&message)?;
+            let deadline = Instant::now() + self.reply_timeout();
+            loop {
+                match self.next(deadline)? {
+                    Incoming::TimedOut | Incoming::Garbage => break,
+                    Incoming::Message(BoardMessage::Action(a)) if a.seq == seq => {
+                        break 'answered a;
+                    }
+                    Incoming::Message(BoardMessage::Hello(hello)) => {
+                        self.stats.board_resets += 1;
+                        self.recover(hello)?;
+                        break;
+                    }
+                    Incoming::Message(BoardMessage::Error {
+                        code: ErrorCode::NotConfigured,
+                        ..
+                    }) => {
+                        // The board reset and its hello was lost.
+                        self.stats.board_resets += 1;
+                        let hello = self.request_hello(&HostMessage::RequestHello, "a hello")?;
+                        self.recover(hello)?;
+                        break;
+                    }
+                    Incoming::Message(BoardMessage::Error {
+                        code: ErrorCode::BadFrame,
+                        ..
+                    }) => break,
+                    Incoming::Message(BoardMessage::Error { code, context }) => {
+                        return Err(LinkError::BoardRefused { code, context });
+                    }
+                    Incoming::Message(m) => self.note(&m),
+                }
+            }
+        };
+        self.stats.ticks += 1;
+        if self
+            .stats
+            .ticks
+            .is_multiple_of(u64::from(self.options.snapshot_every_ticks))
+        {
+            self.snapshot = Some(self.get_snapshot()?);
+        }
+        Ok(TickAnswer {
+            action: action.to_frame(),
+            introspection: None,
+        })
+    }
+
+    fn power_off(&mut self) {
+        // The board is dark: nothing is sent, and whatever it still says is
+        // dropped on power-up.
+        self.powered = false;
+    }
+
+    fn power_on(&mut self) -> Result<Boot, LinkError> {
+        self.pending.clear();
+        self.pending_at = 0;
+        self.rx.clear();
+        let hello = self.request_hello(&HostMessage::RequestHello, "a hello")?;
+        let restored = self.recover(hello)?;
+        self.powered = true;
+        Ok(Boot {
+            restored,
+            age_ticks: 0,
+        })
+    }
+
+    fn life_state(&mut self) -> Result<Vec<u8>, LinkError> {
+        self.get_snapshot()
+    }
+
+    fn restore_life(&mut self, blob: &[u8]) -> Result<(), LinkError> {
+        life_state::read_header(&mut &blob[..]).map_err(LinkError::LifeState)?;
+        self.transfer(blob, Payload::Snapshot)?;
+        let hello = self.request_hello(
+            &HostMessage::Reset {
+                restore_snapshot: true,
+            },
+            "the hello after a reset",
+        )?;
+        self.hello = hello;
+        self.snapshot = Some(blob.to_vec());
+        Ok(())
+    }
+}
