@@ -70,6 +70,7 @@ impl RigError {
             | Self::Input { .. }
             | Self::Life { .. }
             | Self::BadRecording(_) => exit::BAD_INPUT,
+            Self::Link(e) if e.is_bad_input() => exit::BAD_INPUT,
             Self::Link(_) | Self::Record(_) | Self::Output { .. } => exit::ENVIRONMENT,
         }
     }
@@ -87,6 +88,15 @@ impl RigError {
                 Some("list sensor channels by their reference-body names in [body]".into())
             }
             Self::Record(e) | Self::BadRecording(e) => Some(e.hint().into()),
+            Self::Link(crate::link::LinkError::Silent { .. }) => Some(
+                "check the board is powered, flashed and on the port named by --backend serial:PORT[@BAUD]".into(),
+            ),
+            Self::Link(crate::link::LinkError::PortLost(_)) => Some(
+                "the port went away: check the cable, or that the board emulator is still running".into(),
+            ),
+            Self::Link(crate::link::LinkError::BoardIncompatible(_)) => Some(
+                "flash a firmware of this rig's version built for this body, or run with --backend native".into(),
+            ),
             _ => None,
         }
     }

@@ -12,8 +12,10 @@
 //! measured around the link, for `tick_ns`), or hand the firmware anything
 //! but sensor frames.
 //!
-//! Invariant: the same scenario and seed give the same records, bit for
-//! bit, whatever the speed of the machine.
+//! Invariants: the same scenario and seed give the same records, bit for
+//! bit, whatever the speed of the machine; a link that fails mid-run still
+//! leaves all four outputs, complete up to the last tick done, and the run
+//! then returns the link's error.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -24,7 +26,7 @@ use emergent_twin::world::{ActuatorCommand, PlanarPose, StationPhase, World};
 use crate::body_adapter::{ACTUATORS, BodyAdapter, SENSORS};
 use crate::error::RigError;
 use crate::expectation::Checker;
-use crate::link::{Link, TickAnswer};
+use crate::link::{Link, LinkError, TickAnswer};
 use crate::record::{
     self, ExpectationResult, ReportBuilder, RunMeta, Summary, SummaryBuilder, TelemetryWriter,
 };
@@ -148,6 +150,9 @@ pub fn run(
     let mut was_bumped = false;
     let mut contacts = 0u32;
     let wall = Instant::now();
+    // A link that fails mid-run ends the loop; the ticks done are still
+    // recorded in full before the error is returned.
+    let mut link_failure: Option<LinkError> = None;
 
     for tick in 0..total_ticks {
         let tick32 = tick as u32;
@@ -178,7 +183,13 @@ pub fn run(
                 kind: EventKind::Brownout,
             });
         } else if !powered && step.rail_on {
-            let boot = link.power_on()?;
+            let boot = match link.power_on() {
+                Ok(boot) => boot,
+                Err(e) => {
+                    link_failure = Some(e);
+                    break;
+                }
+            };
             powered = true;
             dark_since = None;
             events.push(Event {
@@ -218,7 +229,13 @@ pub fn run(
             adapter.present(&physical);
             let frame = adapter.sample(tick32);
             let started = Instant::now();
-            let a = link.tick(&frame)?;
+            let a = match link.tick(&frame) {
+                Ok(a) => a,
+                Err(e) => {
+                    link_failure = Some(e);
+                    break;
+                }
+            };
             tick_ns = started.elapsed().as_nanos() as u64;
             world.set_actuators(adapter.actuate(&a.action))?;
             sensors = frame.counts[..config.schema.sensors.len()].to_vec();
@@ -294,8 +311,12 @@ pub fn run(
     }
     progress.finish_and_clear();
 
-    let blob = link.life_state()?;
-    if let Some(path) = &options.life {
+    let blob = match &link_failure {
+        None => link.life_state()?,
+        // The board's life is out of reach; the hash covers the twin alone.
+        Some(_) => Vec::new(),
+    };
+    if let (Some(path), None) = (&options.life, &link_failure) {
         std::fs::write(path, &blob).map_err(|e| RigError::Output {
             path: path.clone(),
             source: e,
@@ -323,6 +344,9 @@ pub fn run(
         &options.out_dir.join("report.html"),
     )?;
     record::write_junit(&summary, &options.out_dir.join("junit.xml"))?;
+    if let Some(e) = link_failure {
+        return Err(RigError::Link(e));
+    }
     Ok(RunOutcome { summary, passed })
 }
 

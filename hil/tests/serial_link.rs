@@ -84,3 +84,96 @@ fn native_and_board_emu_over_a_pty_give_identical_actions_and_state_hash() {
     assert_eq!(fa, fb);
     assert_eq!(a.summary.state_hash, b.summary.state_hash);
 }
+
+use emergent_hil::link::faults::{FaultPlan, FaultRates, FaultyStream};
+use emergent_hil::scenario::derive_seed;
+
+/// A run over a pty to an emulated board, through a fault plan.
+fn faulty_run(
+    name: &str,
+    plan: FaultPlan,
+) -> Option<(
+    PathBuf,
+    Result<lockstep::RunOutcome, emergent_hil::error::RigError>,
+)> {
+    let (host, board) = pty_pair()?;
+    let scenario = dock_approach(10.0);
+    let emu = BoardEmu::spawn(board).expect("emulator starts");
+    let stream = FaultyStream::new(
+        host,
+        plan,
+        derive_seed(scenario.run.seed, "fault"),
+        Some(emu.reset_button()),
+    );
+    let dir = out_dir(name);
+    let options_serial = SerialOptions {
+        reply_timeout_ms: 50,
+        max_attempts: 20,
+        snapshot_every_ticks: 50,
+    };
+    let mut link = SerialLink::over(Box::new(stream), options_serial).expect("hello");
+    let outcome = lockstep::run(&scenario, &mut link, &options(&dir));
+    drop(link);
+    drop(emu);
+    Some((dir, outcome))
+}
+
+#[test]
+fn corrupted_dropped_and_duplicated_bytes_change_no_action_and_lose_no_tick() {
+    let clean = out_dir("clean");
+    let mut native = NativeLink::new(600).expect("native link");
+    let a = lockstep::run(&dock_approach(10.0), &mut native, &options(&clean)).expect("clean run");
+    let plan = FaultPlan {
+        rates: FaultRates {
+            corrupt: 0.0005,
+            drop: 0.0005,
+            duplicate: 0.0005,
+            delay: 0.01,
+            delay_ms: 2,
+        },
+        ..FaultPlan::default()
+    };
+    let Some((dir, outcome)) = faulty_run("faults", plan) else {
+        return;
+    };
+    let b = outcome.expect("the run survives the faults");
+    let got = frames(&dir);
+    let ticks: Vec<u32> = got.iter().map(|f| f.tick).collect();
+    assert_eq!(ticks, (0..200).collect::<Vec<u32>>(), "every tick once");
+    assert_eq!(got, frames(&clean));
+    assert_eq!(a.summary.state_hash, b.summary.state_hash);
+}
+
+#[test]
+fn a_board_reset_mid_run_is_survived_from_the_host_snapshot() {
+    let plan = FaultPlan {
+        reset_after_host_bytes: Some(6_000),
+        ..FaultPlan::default()
+    };
+    let Some((dir, outcome)) = faulty_run("reset", plan) else {
+        return;
+    };
+    outcome.expect("the run survives the reset");
+    assert_eq!(frames(&dir).len(), 200);
+}
+
+#[test]
+fn a_cut_board_ends_the_run_with_exit_3_and_a_record_up_to_the_cut() {
+    let plan = FaultPlan {
+        cut_after_host_bytes: Some(6_000),
+        ..FaultPlan::default()
+    };
+    let Some((dir, outcome)) = faulty_run("cut", plan) else {
+        return;
+    };
+    let err = outcome.expect_err("a cut board fails the run");
+    assert_eq!(err.exit_code(), emergent_hil::exit::ENVIRONMENT);
+    let text = std::fs::read_to_string(dir.join("summary.json")).expect("summary.json written");
+    let summary: serde_json::Value = serde_json::from_str(&text).expect("JSON");
+    let ticks = summary["ticks"].as_u64().unwrap_or(0);
+    assert!(ticks > 0 && ticks < 200, "{ticks} ticks recorded");
+    assert_eq!(frames(&dir).len() as u64, ticks);
+    for file in ["report.html", "junit.xml"] {
+        assert!(dir.join(file).exists(), "{file} written");
+    }
+}

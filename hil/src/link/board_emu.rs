@@ -139,7 +139,9 @@ pub fn serve(
         let mut organism: Box<NativeOrganism> = Box::new(NativeOrganism::new());
         let mut agent = Box::new(Agent::new(&mut *organism, &mut snapshot));
         reset.store(false, Ordering::Relaxed);
-        agent.announce(&mut io, &meter).map_err(BoardEmuError::Port)?;
+        agent
+            .announce(&mut io, &meter)
+            .map_err(BoardEmuError::Port)?;
         while !stop.load(Ordering::Relaxed) && !reset.load(Ordering::Relaxed) {
             match agent.poll(&mut io, &mut meter) {
                 Ok(_) => {}

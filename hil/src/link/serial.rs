@@ -268,6 +268,11 @@ impl SerialLink {
                         code: ErrorCode::BadFrame,
                         ..
                     }) => break,
+                    // A late answer to a sensor frame sent before the reset.
+                    Incoming::Message(BoardMessage::Error {
+                        code: ErrorCode::NotConfigured,
+                        ..
+                    }) => {}
                     Incoming::Message(BoardMessage::Error { code, context }) => {
                         return Err(LinkError::BoardRefused { code, context });
                     }
@@ -370,6 +375,10 @@ impl SerialLink {
                         offset = context.min(total_len);
                         break;
                     }
+                    Incoming::Message(BoardMessage::Error {
+                        code: ErrorCode::NotConfigured,
+                        ..
+                    }) => {}
                     Incoming::Message(BoardMessage::Error {
                         code: ErrorCode::ConfigMalformed | ErrorCode::ConfigRejected,
                         ..
