@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use clap::{Parser, Subcommand};
+use clap::{Parser, Subcommand, ValueEnum};
 
 /// Runs the organism firmware in its digital twin.
 #[derive(Debug, Parser)]
@@ -46,6 +46,26 @@ pub enum Command {
         /// A telemetry.mcap written by `rig run`.
         recording: PathBuf,
     },
+    /// Flash the board image with espflash (serial) or probe-rs (debug probe).
+    Flash {
+        /// The board's chip.
+        #[arg(long, value_enum)]
+        chip: Chip,
+        /// Serial port of the board [default: the one espflash finds].
+        #[arg(long, conflicts_with = "probe")]
+        port: Option<String>,
+        /// Flash through a debug probe (probe-rs) instead of the serial port.
+        #[arg(long)]
+        probe: bool,
+        /// The ELF to flash [default: the chip's release image, see firmware/esp32c3].
+        image: Option<PathBuf>,
+    },
+    /// Show the connected board's chip, flash and MAC (espflash board-info).
+    BoardInfo {
+        /// Serial port of the board [default: the one espflash finds].
+        #[arg(long)]
+        port: Option<String>,
+    },
     /// Life-state files.
     Life {
         /// What to do with it.
@@ -62,4 +82,11 @@ pub enum LifeCommand {
         /// The life-state file.
         path: PathBuf,
     },
+}
+
+/// Chips `rig flash` knows a board image for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Chip {
+    /// ESP32-C3 (firmware/esp32c3).
+    Esp32c3,
 }

@@ -4,6 +4,7 @@
 //! then `caused by:` lines, then a `hint:`.
 
 pub mod args;
+pub mod flash;
 pub mod progress;
 
 use std::io::{IsTerminal, Write};
@@ -81,6 +82,13 @@ fn dispatch(command: Command) -> Result<u8, RigError> {
                 exit::EXPECTATION_FAILED
             })
         }
+        Command::Flash {
+            chip,
+            port,
+            probe,
+            image,
+        } => Ok(flash::flash(chip, port, probe, image)),
+        Command::BoardInfo { port } => Ok(flash::board_info(port)),
         Command::Life {
             command: LifeCommand::Inspect { path },
         } => inspect(&path),
