@@ -49,6 +49,32 @@ pub enum RigError {
         /// Why.
         source: std::io::Error,
     },
+    /// `--backend` names no backend.
+    #[error("{0}")]
+    Backend(String),
+    /// The serial line is too slow for this body at this tick rate.
+    #[error(
+        "the link budget is exceeded: the lockstep needs {utilisation_pct:.0} % of {baud} baud at {tick_hz} Hz (at most 50 %)"
+    )]
+    LinkBudget {
+        /// Share of the line the lockstep needs, percent.
+        utilisation_pct: f64,
+        /// The line's rate.
+        baud: u32,
+        /// The scenario's tick rate.
+        tick_hz: u32,
+    },
+    /// A serial port or pty could not be opened.
+    #[error("{port}: cannot open the serial port")]
+    Port {
+        /// The port.
+        port: String,
+        /// Why.
+        source: serialport::Error,
+    },
+    /// The board emulator stopped.
+    #[error(transparent)]
+    BoardEmu(#[from] crate::link::board_emu::BoardEmuError),
     /// A life-state file does not restore.
     #[error("{}: not a life state this firmware can restore", path.display())]
     Life {
@@ -69,7 +95,10 @@ impl RigError {
             | Self::Adapter(_)
             | Self::Input { .. }
             | Self::Life { .. }
-            | Self::BadRecording(_) => exit::BAD_INPUT,
+            | Self::BadRecording(_)
+            | Self::Backend(_)
+            | Self::LinkBudget { .. } => exit::BAD_INPUT,
+            Self::Port { .. } | Self::BoardEmu(_) => exit::ENVIRONMENT,
             Self::Link(e) if e.is_bad_input() => exit::BAD_INPUT,
             Self::Link(_) | Self::Record(_) | Self::Output { .. } => exit::ENVIRONMENT,
         }
@@ -88,6 +117,11 @@ impl RigError {
                 Some("list sensor channels by their reference-body names in [body]".into())
             }
             Self::Record(e) | Self::BadRecording(e) => Some(e.hint().into()),
+            Self::Backend(_) => Some("pass --backend native, board-emu or serial:/dev/ttyUSB0@115200".into()),
+            Self::LinkBudget { .. } => Some(
+                "raise the baud rate with --backend serial:PORT@BAUD, or lower tick_hz in the scenario's [run]".into(),
+            ),
+            Self::Port { .. } => Some("check the path in --backend serial:PORT and that no other program holds it".into()),
             Self::Link(crate::link::LinkError::Silent { .. }) => Some(
                 "check the board is powered, flashed and on the port named by --backend serial:PORT[@BAUD]".into(),
             ),

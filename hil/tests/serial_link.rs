@@ -177,3 +177,54 @@ fn a_cut_board_ends_the_run_with_exit_3_and_a_record_up_to_the_cut() {
         assert!(dir.join(file).exists(), "{file} written");
     }
 }
+
+fn rig(args: &[&str]) -> u8 {
+    emergent_hil::cli::main_with(
+        std::iter::once("rig")
+            .chain(args.iter().copied())
+            .map(Into::into),
+    )
+}
+
+#[test]
+fn the_link_budget_refuses_9600_baud_at_30_hz() {
+    let text = std::fs::read_to_string(root().join("scenarios/dock-approach.toml"))
+        .expect("scenario reads")
+        .replace("tick_hz = 20", "tick_hz = 30");
+    let dir = out_dir("budget");
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let path = dir.join("fast.toml");
+    std::fs::write(&path, text).expect("scenario writes");
+    let p = path.display().to_string();
+    assert_eq!(
+        rig(&["run", &p, "--quiet", "--backend", "serial:/dev/null@9600"]),
+        emergent_hil::exit::BAD_INPUT
+    );
+    assert!(!dir.join("out").exists());
+}
+
+#[test]
+fn rig_run_on_the_board_emu_backend_passes_like_native() {
+    if pty_pair().is_none() {
+        return;
+    }
+    let dir = out_dir("cli-emu");
+    let d = dir.display().to_string();
+    let s = root()
+        .join("scenarios/dock-approach.toml")
+        .display()
+        .to_string();
+    let code = rig(&[
+        "run",
+        &s,
+        "--out",
+        &d,
+        "--duration-s",
+        "10",
+        "--quiet",
+        "--backend",
+        "board-emu",
+    ]);
+    assert_eq!(code, emergent_hil::exit::SUCCESS);
+    assert_eq!(frames(&dir).len(), 200);
+}

@@ -35,6 +35,9 @@ pub enum Command {
         /// Hide the progress bar.
         #[arg(long)]
         quiet: bool,
+        /// Where the firmware runs: native, board-emu (the board agent on a pty in this process), or serial:PORT[@BAUD].
+        #[arg(long, default_value = "native")]
+        backend: String,
     },
     /// Validate a scenario without running it.
     Check {
@@ -65,6 +68,12 @@ pub enum Command {
         /// Serial port of the board [default: the one espflash finds].
         #[arg(long)]
         port: Option<String>,
+    },
+    /// Run the firmware's board agent on a pseudo-terminal, as a board would on its UART.
+    BoardEmu {
+        /// A tty to serve [default: a new pty pair; the path to connect to is printed].
+        #[arg(long)]
+        port: Option<PathBuf>,
     },
     /// Life-state files.
     Life {

@@ -14,7 +14,11 @@ use clap::Parser;
 
 use crate::error::RigError;
 use crate::exit;
+use crate::link::Link;
+use crate::link::board_emu::{self, BoardEmu};
+use crate::link::budget::LinkBudget;
 use crate::link::native::NativeLink;
+use crate::link::serial::{SerialLink, SerialOptions};
 use crate::lockstep::{self, RunOptions};
 use crate::replay;
 use crate::scenario::Scenario;
@@ -64,6 +68,7 @@ fn dispatch(command: Command) -> Result<u8, RigError> {
             duration_s,
             life,
             quiet,
+            backend,
         } => run(
             &scenario,
             out,
@@ -71,7 +76,9 @@ fn dispatch(command: Command) -> Result<u8, RigError> {
             duration_s,
             life,
             !quiet && std::io::stderr().is_terminal(),
+            &backend,
         ),
+        Command::BoardEmu { port } => board_emu(port.as_deref()),
         Command::Check { scenario } => check(&scenario),
         Command::Replay { recording } => {
             let outcome = replay::replay(&recording)?;
@@ -103,14 +110,20 @@ fn run(
     duration_s: Option<f64>,
     life: Option<PathBuf>,
     progress: bool,
+    backend: &str,
 ) -> Result<u8, RigError> {
     let scenario = Scenario::load(path)?.with_overrides(seed, duration_s)?;
     check_summary_fields(&scenario)?;
+    let backend = Backend::parse(backend)?;
+    check_link_budget(&scenario, &backend)?;
     let out_dir = out.unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
-    let mut link = NativeLink::new(snapshot_ticks(&scenario))?;
+    // The emulator outlives the link that talks to it (locals drop in
+    // reverse order).
+    let mut _emu = None;
+    let mut link = open_link(&scenario, &backend, &mut _emu)?;
     let outcome = lockstep::run(
         &scenario,
-        &mut link,
+        &mut *link,
         &RunOptions {
             out_dir: out_dir.clone(),
             life,
@@ -146,6 +159,153 @@ fn run(
     } else {
         exit::EXPECTATION_FAILED
     })
+}
+
+/// Where `rig run` runs the firmware.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Backend {
+    /// The firmware core compiled for the host.
+    Native,
+    /// The board agent on a pty pair, in a thread of this process.
+    BoardEmu,
+    /// A board on a serial port.
+    Serial {
+        /// The port's path.
+        port: String,
+        /// Bits per second.
+        baud: u32,
+    },
+}
+
+/// The baud rate of `serial:PORT` without `@BAUD`.
+pub const DEFAULT_BAUD: u32 = 115_200;
+
+impl Backend {
+    /// Parses `native`, `board-emu` or `serial:PORT[@BAUD]`.
+    pub fn parse(text: &str) -> Result<Self, RigError> {
+        let bad = || {
+            RigError::Backend(format!(
+                "`{text}` is not a backend; backends: native, board-emu, serial:PORT[@BAUD]"
+            ))
+        };
+        match text {
+            "native" => Ok(Self::Native),
+            "board-emu" => Ok(Self::BoardEmu),
+            _ => {
+                let spec = text.strip_prefix("serial:").ok_or_else(bad)?;
+                let (port, baud) = match spec.rsplit_once('@') {
+                    Some((port, baud)) => (port, baud.parse().map_err(|_| bad())?),
+                    None => (spec, DEFAULT_BAUD),
+                };
+                if port.is_empty() || baud == 0 {
+                    return Err(bad());
+                }
+                Ok(Self::Serial {
+                    port: port.into(),
+                    baud,
+                })
+            }
+        }
+    }
+}
+
+/// Prints what the lockstep asks of a serial line and refuses a run that
+/// would use more than half of it.
+fn check_link_budget(scenario: &Scenario, backend: &Backend) -> Result<(), RigError> {
+    let Backend::Serial { baud, .. } = backend else {
+        return Ok(());
+    };
+    let config = scenario
+        .config::<{ crate::body_adapter::SENSORS }, { crate::body_adapter::ACTUATORS }>()?;
+    let budget = LinkBudget::new(
+        config.schema.sensors.len(),
+        config.schema.actuators.len(),
+        scenario.run.tick_hz,
+        *baud,
+    );
+    eprintln!(
+        "link budget: {} bytes per tick x {} Hz x {} bits = {} bit/s of {} baud ({:.1} %)",
+        budget.bytes_per_tick,
+        budget.tick_hz,
+        crate::link::budget::BITS_PER_BYTE,
+        budget.bits_per_s(),
+        budget.baud,
+        budget.utilisation() * 100.0
+    );
+    if budget.fits() {
+        Ok(())
+    } else {
+        Err(RigError::LinkBudget {
+            utilisation_pct: budget.utilisation() * 100.0,
+            baud: *baud,
+            tick_hz: budget.tick_hz,
+        })
+    }
+}
+
+/// The link of `backend`; a board emulator it starts goes into `emu`.
+fn open_link(
+    scenario: &Scenario,
+    backend: &Backend,
+    emu: &mut Option<BoardEmu>,
+) -> Result<Box<dyn Link>, RigError> {
+    let options = SerialOptions {
+        snapshot_every_ticks: snapshot_ticks(scenario),
+        ..SerialOptions::default()
+    };
+    Ok(match backend {
+        Backend::Native => Box::new(NativeLink::new(snapshot_ticks(scenario))?),
+        Backend::BoardEmu => {
+            let (host, board) = serialport::TTYPort::pair().map_err(|e| RigError::Port {
+                port: "a new pty pair".into(),
+                source: e,
+            })?;
+            *emu = Some(BoardEmu::spawn(board)?);
+            Box::new(SerialLink::open(Box::new(host), options)?)
+        }
+        Backend::Serial { port, baud } => {
+            let opened = serialport::new(port, *baud)
+                .open()
+                .map_err(|e| RigError::Port {
+                    port: port.clone(),
+                    source: e,
+                })?;
+            Box::new(SerialLink::open(opened, options)?)
+        }
+    })
+}
+
+/// `rig board-emu`.
+fn board_emu(port: Option<&Path>) -> Result<u8, RigError> {
+    match port {
+        Some(path) => {
+            let name = path.display().to_string();
+            let tty = serialport::new(&name, DEFAULT_BAUD)
+                .open_native()
+                .map_err(|e| RigError::Port {
+                    port: name.clone(),
+                    source: e,
+                })?;
+            println!("board agent serving {name}");
+            board_emu::run_on(tty, false)?;
+        }
+        None => {
+            let (board, host) = serialport::TTYPort::pair().map_err(|e| RigError::Port {
+                port: "a new pty pair".into(),
+                source: e,
+            })?;
+            let name = serialport::SerialPort::name(&host).unwrap_or_default();
+            println!(
+                "board agent on {name}: connect with `rig run SCENARIO --backend serial:{name}`"
+            );
+            let _ = std::io::stdout().flush();
+            // The board waits for a host: the master reads EIO until the
+            // other end is opened again.
+            drop(host);
+            board_emu::run_on(board, true)?;
+        }
+    }
+    Ok(exit::SUCCESS)
 }
 
 /// Snapshot period of a scenario, in ticks.

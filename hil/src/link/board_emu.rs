@@ -203,3 +203,22 @@ impl Drop for BoardEmu {
         }
     }
 }
+
+/// Runs the agent on `port` in the foreground (on a thread with a board's
+/// worth of stack) until the port fails; see [`serve`].
+pub fn run_on(
+    port: impl ByteStream + 'static,
+    tolerate_no_peer: bool,
+) -> Result<(), BoardEmuError> {
+    let thread = std::thread::Builder::new()
+        .name("board-emu".into())
+        .stack_size(STACK_BYTES)
+        .spawn(move || {
+            let (stop, reset) = (AtomicBool::new(false), AtomicBool::new(false));
+            serve(port, &stop, &reset, tolerate_no_peer)
+        })
+        .map_err(BoardEmuError::Spawn)?;
+    thread
+        .join()
+        .unwrap_or(Err(BoardEmuError::Port(AgentError::EndOfStream)))
+}

@@ -7,6 +7,7 @@
 //! configuration, sensor frames and life-state blobs.
 
 pub mod board_emu;
+pub mod budget;
 pub mod faults;
 pub mod native;
 pub mod serial;
