@@ -8,6 +8,9 @@ cargo fmt --all -- --check
 echo "::: clippy"
 cargo clippy --workspace --all-targets -- -D warnings
 
+echo "::: the RV32 board image, which hil/tests/qemu_board.rs boots in QEMU"
+cargo build -p emergent-qemu --release --target riscv32imc-unknown-none-elf
+
 echo "::: tests (the README's test command, with every external tool required)"
 RIG_REQUIRE_TOOLS=1 cargo test --workspace
 

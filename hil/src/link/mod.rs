@@ -10,6 +10,7 @@ pub mod board_emu;
 pub mod budget;
 pub mod faults;
 pub mod native;
+pub mod qemu;
 pub mod serial;
 
 use emergent_firmware::frame::{ActionFrame, SensorFrame};
@@ -59,6 +60,9 @@ pub enum LinkError {
     /// A life-state blob could not be restored.
     #[error("the life state could not be restored: {0:?}")]
     LifeState(emergent_firmware::life_state::DecodeError),
+    /// The QEMU board could not be started or steered.
+    #[error(transparent)]
+    Qemu(#[from] qemu::QemuError),
     /// The board cannot run this scenario: another protocol version, or a
     /// build too small for the body. Bad input, not a link fault.
     #[error("the board cannot run this body: {0}")]

@@ -13,8 +13,14 @@ use panic_halt as _;
 /// The report line, the same on both targets.
 fn report(out: &mut impl core::fmt::Write, organism: &mut synthetic_life::Body) {
     let _ = match synthetic_life::live(organism) {
-        Some(sum) => writeln!(out, "emergent-qemu: {TICKS} ticks, action checksum {sum:08x}"),
-        None => writeln!(out, "emergent-qemu: the reference configuration was refused"),
+        Some(sum) => writeln!(
+            out,
+            "emergent-qemu: {TICKS} ticks, action checksum {sum:08x}"
+        ),
+        None => writeln!(
+            out,
+            "emergent-qemu: the reference configuration was refused"
+        ),
     };
 }
 
