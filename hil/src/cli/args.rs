@@ -35,7 +35,7 @@ pub enum Command {
         /// Hide the progress bar.
         #[arg(long)]
         quiet: bool,
-        /// Where the firmware runs: native, board-emu (the board agent on a pty in this process), or serial:PORT[@BAUD].
+        /// Where the firmware runs: native, board-emu (the board agent on a pty in this process), qemu[:IMAGE] (the RV32 image in QEMU; default image under $CARGO_TARGET_DIR or target/, riscv32imc-unknown-none-elf/release/emergent-qemu), or serial:PORT[@BAUD].
         #[arg(long, default_value = "native")]
         backend: String,
     },

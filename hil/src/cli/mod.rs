@@ -168,6 +168,12 @@ pub enum Backend {
     Native,
     /// The board agent on a pty pair, in a thread of this process.
     BoardEmu,
+    /// The RV32 board image in QEMU `virt`: `qemu` boots the image at
+    /// [`crate::link::qemu::default_image`], `qemu:IMAGE` another one.
+    Qemu {
+        /// The image, if not the default.
+        image: Option<std::path::PathBuf>,
+    },
     /// A board on a serial port.
     Serial {
         /// The port's path.
@@ -185,12 +191,16 @@ impl Backend {
     pub fn parse(text: &str) -> Result<Self, RigError> {
         let bad = || {
             RigError::Backend(format!(
-                "`{text}` is not a backend; backends: native, board-emu, serial:PORT[@BAUD]"
+                "`{text}` is not a backend; backends: native, board-emu, qemu[:IMAGE], serial:PORT[@BAUD]"
             ))
         };
         match text {
             "native" => Ok(Self::Native),
             "board-emu" => Ok(Self::BoardEmu),
+            "qemu" => Ok(Self::Qemu { image: None }),
+            _ if text.starts_with("qemu:") => Ok(Self::Qemu {
+                image: Some(text.trim_start_matches("qemu:").into()),
+            }),
             _ => {
                 let spec = text.strip_prefix("serial:").ok_or_else(bad)?;
                 let (port, baud) = match spec.rsplit_once('@') {
@@ -262,6 +272,12 @@ fn open_link(
             })?;
             *emu = Some(BoardEmu::spawn(board)?);
             Box::new(SerialLink::open(Box::new(host), options)?)
+        }
+        Backend::Qemu { image } => {
+            let image = image
+                .clone()
+                .unwrap_or_else(crate::link::qemu::default_image);
+            Box::new(crate::link::qemu::QemuLink::start(&image, options)?)
         }
         Backend::Serial { port, baud } => {
             let opened = serialport::new(port, *baud)

@@ -3,7 +3,7 @@
 //! `-icount shift=0`, its UART on a pseudo-terminal, driven through the
 //! serial link exactly as a real board is.
 //!
-//! The rig builds nothing at run time. It boots the image at `--image`, or
+//! The rig builds nothing at run time. It boots the image of `--backend qemu:IMAGE`, or
 //! else at [`default_image`]: `$CARGO_TARGET_DIR` (or `target/`) +
 //! `riscv32imc-unknown-none-elf/release/emergent-qemu`, which
 //! `cargo build -p emergent-qemu --release --target riscv32imc-unknown-none-elf`
@@ -52,7 +52,7 @@ pub enum QemuError {
     NotInstalled,
     /// The board image does not exist.
     #[error(
-        "{}: no board image; build it with `cargo build -p emergent-qemu --release --target riscv32imc-unknown-none-elf` or pass --image",
+        "{}: no board image; build it with `cargo build -p emergent-qemu --release --target riscv32imc-unknown-none-elf` or pass --backend qemu:IMAGE",
         .0.display()
     )]
     NoImage(PathBuf),
