@@ -78,7 +78,14 @@ impl Link for NativeLink {
         &mut self,
         config: &OrganismConfig<SENSORS, ACTUATORS>,
     ) -> Result<Boot, LinkError> {
-        self.config = Some(config.clone());
+        // Through the wire encoding a board receives, so the native and
+        // serial backends cannot drift apart.
+        let mut bytes = [0u8; wire::MAX_CONFIG_LEN];
+        let refused = |e: wire::WireError| LinkError::Configuration(format!("{e:?}"));
+        let n = wire::encode_config(config, &mut bytes).map_err(refused)?;
+        let mut received = OrganismConfig::empty();
+        wire::decode_config_into(&bytes[..n], &mut received).map_err(refused)?;
+        self.config = Some(received);
         self.powered = true;
         self.boot()
     }

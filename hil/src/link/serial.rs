@@ -105,6 +105,10 @@ pub struct SerialLink {
 }
 
 /// What arrived while waiting for an answer.
+// A board message is ~290 bytes and the other arms are empty, but the value
+// lives for one match on the host per frame: boxing would only add an
+// allocation per frame.
+#[allow(clippy::large_enum_variant)]
 enum Incoming {
     Message(BoardMessage<ACTUATORS>),
     Garbage,
