@@ -6,39 +6,13 @@
 //! the README records.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use emergent_firmware::frame::SensorFrame;
 use emergent_firmware::life_state;
 use emergent_firmware::organism::Organism;
-use emergent_properties::{A, S, config, organism, plausible_frame};
+use emergent_properties::{A, S, config, organism, plausible_frame, restless_frame};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 type Full = Organism<S, A, 1024>;
-
-/// Frames that change every channel a lot, so almost every tick stores a
-/// new contingency, while the place channels sweep slowly through their
-/// ranges, so the organism visits many places (and so many memory sets).
-fn restless_frame(
-    cfg: &emergent_firmware::organism::OrganismConfig<S, A>,
-    t: u32,
-) -> SensorFrame<S> {
-    let mut f = SensorFrame::zeroed(t);
-    let mut x = t.wrapping_mul(0x9e37_79b9) ^ 0x5bd1_e995;
-    for (i, ch) in cfg.schema.sensors.iter().enumerate() {
-        x ^= x << 13;
-        x ^= x >> 17;
-        x ^= x << 5;
-        f.counts[i] = if ch.place_bins > 0 {
-            let period = 600 + 170 * i as u32;
-            let phase = i64::from(t % period);
-            let span = i64::from(ch.max) - i64::from(ch.min);
-            (i64::from(ch.min) + span * phase / i64::from(period)) as i16
-        } else {
-            x as i16
-        };
-    }
-    f
-}
 
 fn filled(cfg: &emergent_firmware::organism::OrganismConfig<S, A>) -> Box<Full> {
     let mut o = Box::new(organism::<1024>(9));

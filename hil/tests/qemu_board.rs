@@ -25,6 +25,7 @@ use emergent_hil::link::serial::SerialOptions;
 use emergent_hil::link::{Boot, Link, LinkError, TickAnswer};
 use emergent_hil::lockstep::{self, RunOptions};
 use emergent_hil::scenario::Scenario;
+use emergent_properties::restless_frame;
 
 /// The budget a tick must fit on the real board.
 const BUDGET_INSTRUCTIONS: u32 = 100_000;
@@ -60,28 +61,6 @@ fn image_or_skip(test: &str) -> Option<PathBuf> {
         "\n!!! SKIPPED {test}: {missing}\n!!! set RIG_REQUIRE_TOOLS=1 to make this a failure\n"
     );
     None
-}
-
-/// Frames that change every channel a lot, so almost every tick stores a
-/// new contingency, while the place channels sweep slowly: the same
-/// stream as `benches/benches/organism_tick.rs`.
-fn restless_frame(cfg: &OrganismConfig<SENSORS, ACTUATORS>, t: u32) -> SensorFrame<SENSORS> {
-    let mut f = SensorFrame::zeroed(t);
-    let mut x = t.wrapping_mul(0x9e37_79b9) ^ 0x5bd1_e995;
-    for (i, ch) in cfg.schema.sensors.iter().enumerate() {
-        x ^= x << 13;
-        x ^= x >> 17;
-        x ^= x << 5;
-        f.counts[i] = if ch.place_bins > 0 {
-            let period = 600 + 170 * i as u32;
-            let phase = i64::from(t % period);
-            let span = i64::from(ch.max) - i64::from(ch.min);
-            (i64::from(ch.min) + span * phase / i64::from(period)) as i16
-        } else {
-            x as i16
-        };
-    }
-    f
 }
 
 fn median(v: &mut [u32]) -> u32 {

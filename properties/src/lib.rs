@@ -45,6 +45,29 @@ pub fn plausible_frame(cfg: &OrganismConfig<S, A>, t: u32) -> SensorFrame<S> {
     f
 }
 
+/// Frames that change every channel a lot, so almost every tick stores a
+/// new contingency, while the place channels sweep slowly through their
+/// ranges, so the organism visits many places (and so many memory sets):
+/// how benches and instruction counts fill the memory.
+pub fn restless_frame(cfg: &OrganismConfig<S, A>, t: u32) -> SensorFrame<S> {
+    let mut f = SensorFrame::zeroed(t);
+    let mut x = t.wrapping_mul(0x9e37_79b9) ^ 0x5bd1_e995;
+    for (i, ch) in cfg.schema.sensors.iter().enumerate() {
+        x ^= x << 13;
+        x ^= x >> 17;
+        x ^= x << 5;
+        f.counts[i] = if ch.place_bins > 0 {
+            let period = 600 + 170 * i as u32;
+            let phase = i64::from(t % period);
+            let span = i64::from(ch.max) - i64::from(ch.min);
+            (i64::from(ch.min) + span * phase / i64::from(period)) as i16
+        } else {
+            x as i16
+        };
+    }
+    f
+}
+
 /// Frames of any counts at all.
 pub fn any_frames(max_len: usize) -> impl Strategy<Value = Vec<[i16; S]>> {
     prop::collection::vec(prop::array::uniform16(any::<i16>()), 1..max_len)
