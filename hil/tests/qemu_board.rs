@@ -40,7 +40,12 @@ fn root() -> PathBuf {
 /// panic instead when `RIG_REQUIRE_TOOLS=1`).
 fn image_or_skip(test: &str) -> Option<PathBuf> {
     let require = std::env::var_os("RIG_REQUIRE_TOOLS").is_some_and(|v| v == "1");
-    let image = qemu::default_image();
+    // Tests run in the package folder, so `target/` would be looked up
+    // there; the test's own target folder is the parent of its tmp folder.
+    let target_dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .parent()
+        .expect("the target tmp folder has a parent");
+    let image = target_dir.join(qemu::IMAGE_IN_TARGET_DIR);
     let missing = if !qemu::qemu_installed() {
         format!(
             "{} is not installed (apt-get install {})",
