@@ -26,6 +26,7 @@ pub mod noise;
 pub mod pins;
 pub mod power;
 pub mod robot;
+pub mod scripted;
 pub mod sensors;
 pub mod station_port;
 pub mod truth;
