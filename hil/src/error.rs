@@ -75,6 +75,9 @@ pub enum RigError {
     /// The board emulator stopped.
     #[error(transparent)]
     BoardEmu(#[from] crate::link::board_emu::BoardEmuError),
+    /// A sweep or merge could not start or finish.
+    #[error(transparent)]
+    Sweep(#[from] crate::sweep::SweepError),
     /// A life-state file does not restore.
     #[error("{}: not a life state this firmware can restore", path.display())]
     Life {
@@ -101,6 +104,7 @@ impl RigError {
             Self::Port { .. } | Self::BoardEmu(_) => exit::ENVIRONMENT,
             Self::Link(e) if e.is_bad_input() => exit::BAD_INPUT,
             Self::Link(_) | Self::Record(_) | Self::Output { .. } => exit::ENVIRONMENT,
+            Self::Sweep(e) => e.exit_code(),
         }
     }
 
@@ -108,6 +112,7 @@ impl RigError {
     pub fn hint(&self) -> Option<String> {
         match self {
             Self::Scenario(e) => e.hint().map(str::to_owned),
+            Self::Sweep(e) => Some(e.hint()),
             Self::Input { .. } => Some("check the path; scenarios ship in scenarios/".into()),
             Self::Output { .. } => Some("choose a writable directory with --out".into()),
             Self::Life { .. } => {

@@ -12,6 +12,8 @@
 //! - [`lockstep`]: the loop; [`power`]: brownouts, flash and rescues;
 //! - [`record`]: telemetry (MCAP), `summary.json`, `report.html`,
 //!   `junit.xml`; [`replay`];
+//! - [`sweep`]: `rig sweep` and `rig merge`, experiments over seeds,
+//!   conditions and designs;
 //! - [`cli`]: the `rig` command.
 //!
 //! What it must not do: let anything but sensor frames reach the firmware.
@@ -29,3 +31,4 @@ pub mod record;
 pub mod replay;
 pub mod scenario;
 pub mod signals;
+pub mod sweep;

@@ -33,15 +33,38 @@ use crate::record::{
 use crate::scenario::{PerturbationAction, RescuePolicy, Scenario, derive_seed};
 use crate::signals::{Event, EventKind, StationState, TickRecord, Truth};
 
+/// Which files a run writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Outputs {
+    /// `summary.json`, `telemetry.mcap`, `report.html` and `junit.xml`.
+    All,
+    /// `summary.json` alone: what a sweep of many runs keeps (a two-hour
+    /// recording is tens of megabytes).
+    SummaryOnly,
+}
+
 /// How a run is carried out and where it goes.
 #[derive(Clone, Debug)]
 pub struct RunOptions {
-    /// Directory for the four outputs.
+    /// Directory for the outputs.
     pub out_dir: PathBuf,
+    /// Which outputs.
+    pub outputs: Outputs,
     /// A life-state blob to start from and save back to.
     pub life: Option<PathBuf>,
-    /// Show a progress bar on the terminal.
-    pub progress: bool,
+    /// How progress is shown.
+    pub progress: Progress,
+}
+
+/// How a run shows its progress.
+#[derive(Clone, Debug)]
+pub enum Progress {
+    /// Not at all.
+    Hidden,
+    /// Its own bar on the terminal, with the run's clock and charge.
+    Terminal,
+    /// Ticks added to a bar shared by many runs (a sweep's).
+    Shared(indicatif::ProgressBar),
 }
 
 /// What a run produced.
@@ -121,8 +144,22 @@ pub fn run(
             .collect(),
         initial_life: initial_life.clone(),
     };
-    let mut telemetry = TelemetryWriter::create(&options.out_dir.join("telemetry.mcap"), &meta)?;
-    let mut summary = SummaryBuilder::new(&scenario.name, run.seed, run.tick_hz);
+    let full = options.outputs == Outputs::All;
+    let mut telemetry = if full {
+        Some(TelemetryWriter::create(
+            &options.out_dir.join("telemetry.mcap"),
+            &meta,
+        )?)
+    } else {
+        None
+    };
+    let arena = &scenario.world.arena;
+    let mut summary = SummaryBuilder::new(
+        &scenario.name,
+        run.seed,
+        run.tick_hz,
+        (f64::from(arena.size_x_m), f64::from(arena.size_y_m)),
+    );
     let mut report = ReportBuilder::new();
     let mut checker = Checker::new(&scenario.expectations, &names);
 
@@ -142,7 +179,12 @@ pub fn run(
 
     let substeps = run.physics_hz / run.tick_hz;
     let total_ticks = (run.duration_s * f64::from(run.tick_hz)).round() as u64;
-    let progress = crate::cli::progress::bar(options.progress, total_ticks);
+    let (progress, own_bar) = match &options.progress {
+        Progress::Hidden => (crate::cli::progress::bar(false, total_ticks), true),
+        Progress::Terminal => (crate::cli::progress::bar(true, total_ticks), true),
+        Progress::Shared(bar) => (bar.clone(), false),
+    };
+    let mut ticks_shown = 0;
     let mut powered = true;
     let mut dark_since: Option<f64> = None;
     let mut next_perturbation = 0;
@@ -293,23 +335,34 @@ pub fn run(
                 powered,
             },
         };
-        telemetry.tick(&record)?;
-        telemetry.events(&events)?;
+        if let Some(telemetry) = &mut telemetry {
+            telemetry.tick(&record)?;
+            telemetry.events(&events)?;
+            report.observe(&record, &events);
+        }
         summary.observe(&record, &events, tick_ns);
-        report.observe(&record, &events);
         checker.observe(&record, &events);
         events.clear();
 
         if tick % 20 == 0 {
-            progress.set_position(tick);
-            progress.set_message(format!(
-                "sim {} soc {:.2} contacts {contacts}",
-                crate::cli::progress::clock(sim_s),
-                truth.soc
-            ));
+            if own_bar {
+                progress.set_position(tick);
+                progress.set_message(format!(
+                    "sim {} soc {:.2} contacts {contacts}",
+                    crate::cli::progress::clock(sim_s),
+                    truth.soc
+                ));
+            } else {
+                progress.inc(tick - ticks_shown);
+                ticks_shown = tick;
+            }
         }
     }
-    progress.finish_and_clear();
+    if own_bar {
+        progress.finish_and_clear();
+    } else {
+        progress.inc(total_ticks - ticks_shown);
+    }
 
     let blob = match &link_failure {
         None => link.life_state()?,
@@ -336,14 +389,16 @@ pub fn run(
         })
         .collect();
 
-    telemetry.finish()?;
     summary.write(&options.out_dir.join("summary.json"))?;
-    report.finish(
-        &summary,
-        &scenario.world,
-        &options.out_dir.join("report.html"),
-    )?;
-    record::write_junit(&summary, &options.out_dir.join("junit.xml"))?;
+    if let Some(telemetry) = telemetry {
+        telemetry.finish()?;
+        report.finish(
+            &summary,
+            &scenario.world,
+            &options.out_dir.join("report.html"),
+        )?;
+        record::write_junit(&summary, &options.out_dir.join("junit.xml"))?;
+    }
     if let Some(e) = link_failure {
         return Err(RigError::Link(e));
     }

@@ -23,7 +23,7 @@ use emergent_hil::link::native::NativeLink;
 use emergent_hil::link::qemu::{self, QemuLink};
 use emergent_hil::link::serial::SerialOptions;
 use emergent_hil::link::{Boot, Link, LinkError, TickAnswer};
-use emergent_hil::lockstep::{self, RunOptions};
+use emergent_hil::lockstep::{self, Outputs, Progress, RunOptions};
 use emergent_hil::scenario::Scenario;
 use emergent_properties::restless_frame;
 
@@ -232,8 +232,9 @@ fn run_recorded(
         &mut recording,
         &RunOptions {
             out_dir: out_dir.clone(),
+            outputs: Outputs::All,
             life: None,
-            progress: false,
+            progress: Progress::Hidden,
         },
     )
     .expect("the run completes");

@@ -42,7 +42,7 @@ fn expectations() -> Vec<ExpectationResult> {
 fn write_all(dir: &std::path::Path, ticks: u32) -> (Vec<Event>, Summary) {
     let docked = docked();
     let mut telemetry = TelemetryWriter::create(&dir.join("run.mcap"), &meta()).expect("create");
-    let mut summary = SummaryBuilder::new("synthetic", 7, TICK_HZ);
+    let mut summary = SummaryBuilder::new("synthetic", 7, TICK_HZ, (3.0, 3.0));
     let mut report = ReportBuilder::new();
     let mut all_events = Vec::new();
     for i in 0..ticks {
@@ -273,7 +273,7 @@ fn a_two_hour_report_stays_under_two_megabytes() {
     let docked: Vec<_> = (0..30).map(|k| k * 4800 + 1000..k * 4800 + 2500).collect();
     let off = 50_000..50_600;
     let mut report = ReportBuilder::new();
-    let mut summary = SummaryBuilder::new("synthetic", 7, TICK_HZ);
+    let mut summary = SummaryBuilder::new("synthetic", 7, TICK_HZ, (3.0, 3.0));
     for i in 0..144_000 {
         let mut r = record(i, &docked, &off);
         if i == 99_999 {

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use emergent_hil::link::board_emu::BoardEmu;
 use emergent_hil::link::native::NativeLink;
 use emergent_hil::link::serial::{SerialLink, SerialOptions};
-use emergent_hil::lockstep::{self, RunOptions};
+use emergent_hil::lockstep::{self, Outputs, Progress, RunOptions};
 use emergent_hil::record::read_recording;
 use emergent_hil::scenario::Scenario;
 use serialport::TTYPort;
@@ -51,8 +51,9 @@ fn pty_pair() -> Option<(TTYPort, TTYPort)> {
 fn options(dir: &Path) -> RunOptions {
     RunOptions {
         out_dir: dir.to_path_buf(),
+        outputs: Outputs::All,
         life: None,
-        progress: false,
+        progress: Progress::Hidden,
     }
 }
 

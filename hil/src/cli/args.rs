@@ -75,6 +75,32 @@ pub enum Command {
         #[arg(long)]
         port: Option<PathBuf>,
     },
+    /// Run a sweep: a scenario over seeds × conditions × axis values, one row per run in OUT/rows/; a second call resumes.
+    Sweep {
+        /// The sweep file (TOML), e.g. sweeps/emergence.toml.
+        sweep: PathBuf,
+        /// The sweep's folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Runs at once [default: the number of cores].
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Run only part i of n (1-based), e.g. 2/3; runs are dealt round-robin.
+        #[arg(long, default_value = "1/1")]
+        shard: String,
+        /// Hide the progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Merge sweep folders (whole sweeps or their shards) into table.csv, table.json, table.md and report.html.
+    Merge {
+        /// The folders `rig sweep --out` wrote.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Where the table and report go.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Life-state files.
     Life {
         /// What to do with it.

@@ -19,7 +19,7 @@ use crate::link::board_emu::{self, BoardEmu};
 use crate::link::budget::LinkBudget;
 use crate::link::native::NativeLink;
 use crate::link::serial::{SerialLink, SerialOptions};
-use crate::lockstep::{self, RunOptions};
+use crate::lockstep::{self, Outputs, Progress, RunOptions};
 use crate::replay;
 use crate::scenario::Scenario;
 use args::{Args, Command, LifeCommand};
@@ -99,7 +99,64 @@ fn dispatch(command: Command) -> Result<u8, RigError> {
         Command::Life {
             command: LifeCommand::Inspect { path },
         } => inspect(&path),
+        Command::Sweep {
+            sweep,
+            out,
+            jobs,
+            shard,
+            quiet,
+        } => run_sweep(&sweep, out, jobs, &shard, !quiet && std::io::stderr().is_terminal()),
+        Command::Merge { dirs, out } => {
+            let outcome = crate::sweep::merge(&dirs, &out)?;
+            print!("{}", std::fs::read_to_string(out.join("table.md")).unwrap_or_default());
+            for f in &outcome.files {
+                println!("wrote {}", f.display());
+            }
+            Ok(exit::SUCCESS)
+        }
     }
+}
+
+/// `rig sweep`.
+fn run_sweep(
+    path: &Path,
+    out: PathBuf,
+    jobs: Option<usize>,
+    shard: &str,
+    progress: bool,
+) -> Result<u8, RigError> {
+    let shard = crate::sweep::Shard::parse(shard).map_err(RigError::Backend)?;
+    let sweep = crate::sweep::SweepFile::load(path)?;
+    let jobs = jobs
+        .or_else(|| std::thread::available_parallelism().ok().map(usize::from))
+        .unwrap_or(1);
+    let outcome = crate::sweep::sweep(
+        &sweep,
+        &crate::sweep::SweepOptions {
+            out_dir: out.clone(),
+            jobs,
+            shard,
+            progress,
+        },
+    )?;
+    println!(
+        "sweep {}: {} runs in this shard: {} skipped (done before), {} finished, {} failed",
+        sweep.name,
+        outcome.planned,
+        outcome.skipped,
+        outcome.finished,
+        outcome.failed.len()
+    );
+    for id in &outcome.failed {
+        println!("  failed: {id} (see {})", crate::sweep::Row::path(&out, id).display());
+    }
+    println!("merge with `rig merge {} --out REPORT_DIR`", out.display());
+    Ok(exit::SUCCESS)
+}
+
+/// The firmware compiled for the host, as a link for `scenario`.
+pub fn native_link(scenario: &Scenario) -> Result<Box<dyn Link>, RigError> {
+    Ok(Box::new(NativeLink::new(snapshot_ticks(scenario))?))
 }
 
 /// `rig run`.
@@ -126,8 +183,13 @@ fn run(
         &mut *link,
         &RunOptions {
             out_dir: out_dir.clone(),
+            outputs: Outputs::All,
             life,
-            progress,
+            progress: if progress {
+                Progress::Terminal
+            } else {
+                Progress::Hidden
+            },
         },
     )?;
     let s = &outcome.summary;
@@ -264,7 +326,7 @@ fn open_link(
         ..SerialOptions::default()
     };
     Ok(match backend {
-        Backend::Native => Box::new(NativeLink::new(snapshot_ticks(scenario))?),
+        Backend::Native => native_link(scenario)?,
         Backend::BoardEmu => {
             let (host, board) = serialport::TTYPort::pair().map_err(|e| RigError::Port {
                 port: "a new pty pair".into(),

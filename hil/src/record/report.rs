@@ -298,7 +298,7 @@ impl ReportBuilder {
     }
 }
 
-const STYLE: &str = "<style>\n\
+pub(crate) const STYLE: &str = "<style>\n\
 body { font-family: sans-serif; margin: 2em; color: #222; max-width: 1000px; }\n\
 table { border-collapse: collapse; margin-bottom: 1em; }\n\
 td, th { border: 1px solid #ccc; padding: 0.2em 0.6em; text-align: left; vertical-align: top; }\n\
@@ -309,7 +309,7 @@ svg { display: block; margin: 0.5em 0; }\n\
 </style>\n";
 
 /// Escapes text for HTML and XML alike.
-fn escape(text: &str) -> String {
+pub(crate) fn escape(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
     for c in text.chars() {
         match c {
@@ -327,7 +327,7 @@ fn escape(text: &str) -> String {
 }
 
 /// An inline `<svg>` must not carry an XML declaration.
-fn strip_xml_decl(svg: String) -> String {
+pub(crate) fn strip_xml_decl(svg: String) -> String {
     match svg.find("<svg") {
         Some(0) | None => svg,
         Some(i) => svg[i..].to_string(),
@@ -370,7 +370,7 @@ fn viridis(t: f64) -> RGBColor {
     RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
 }
 
-fn colour(i: usize) -> RGBColor {
+pub(crate) fn colour(i: usize) -> RGBColor {
     PALETTE[i % PALETTE.len()]
 }
 

@@ -27,6 +27,13 @@ use crate::signals::{Event, EventKind, TickRecord};
 /// leakage and sensor noise, far below any real charge current.
 pub const CHARGING_THRESHOLD_A: f32 = 0.010;
 
+/// Side of the floor cells that coverage and visit entropy count, metres:
+/// about the robot's radius, so a cell is a place it can be told to be in.
+pub const COVERAGE_CELL_M: f64 = 0.1;
+
+/// Seconds in a simulated day, for `rescues_by_day`.
+pub const DAY_S: f64 = 86_400.0;
+
 /// The verdict on one scenario expectation.
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq, Eq)]
 pub struct ExpectationResult {
@@ -78,6 +85,22 @@ pub struct Summary {
     pub brownouts: u32,
     /// Caretaker interventions.
     pub rescues: u32,
+    /// Rescues in each simulated day of the run (the last day may be partial).
+    pub rescues_by_day: Vec<u32>,
+    /// Time the electronics were powered: the organism's time alive, seconds.
+    pub alive_s: f64,
+    /// When the first brownout happened, seconds; `None` if it never did.
+    pub first_brownout_s: Option<f64>,
+    /// Fraction of the arena's floor cells ([`COVERAGE_CELL_M`]) the robot
+    /// visited, from ground truth.
+    pub coverage: f64,
+    /// Shannon entropy of the ticks spent per floor cell, over the log of
+    /// the cell count: 0 all in one cell, 1 evenly everywhere.
+    pub visit_entropy: f64,
+    /// Homeostasis quality: the variance over powered ticks of each
+    /// physiology variable, averaged over the seven; `None` when the link
+    /// shows no physiology (a comparator, a board without introspection).
+    pub physiology_variance: Option<f64>,
     /// The twin's state hash at the end, hex u64 (16 digits).
     pub state_hash: String,
     /// Sensor values clamped at the body boundary.
@@ -90,7 +113,7 @@ pub struct Summary {
 
 impl Summary {
     /// Names [`Self::field`] answers, for error messages listing valid names.
-    pub const FIELDS: [&'static str; 15] = [
+    pub const FIELDS: [&'static str; 19] = [
         "ticks",
         "sim_s",
         "wall_s",
@@ -103,6 +126,10 @@ impl Summary {
         "distance_m",
         "brownouts",
         "rescues",
+        "alive_s",
+        "coverage",
+        "visit_entropy",
+        "physiology_variance",
         "clamped_inputs",
         "tick_ns.p50",
         "tick_ns.max",
@@ -126,6 +153,10 @@ impl Summary {
             "distance_m" => self.distance_m,
             "brownouts" => f64::from(self.brownouts),
             "rescues" => f64::from(self.rescues),
+            "alive_s" => self.alive_s,
+            "coverage" => self.coverage,
+            "visit_entropy" => self.visit_entropy,
+            "physiology_variance" => return self.physiology_variance,
             "clamped_inputs" => self.clamped_inputs as f64,
             "tick_ns.p50" => self.tick_ns.p50 as f64,
             "tick_ns.max" => self.tick_ns.max as f64,
@@ -238,6 +269,84 @@ impl LogHistogram {
     }
 }
 
+/// Running mean and variance (Welford), constant memory.
+#[derive(Clone, Copy, Debug, Default)]
+struct Welford {
+    n: u64,
+    mean: f64,
+    m2: f64,
+}
+
+impl Welford {
+    fn push(&mut self, v: f64) {
+        if !v.is_finite() {
+            return;
+        }
+        self.n += 1;
+        let d = v - self.mean;
+        self.mean += d / self.n as f64;
+        self.m2 += d * (v - self.mean);
+    }
+
+    /// Population variance; 0 below two samples.
+    fn variance(&self) -> f64 {
+        if self.n < 2 { 0.0 } else { self.m2 / self.n as f64 }
+    }
+}
+
+/// Ticks spent in each [`COVERAGE_CELL_M`] floor cell of the arena.
+#[derive(Clone, Debug)]
+struct VisitGrid {
+    half_m: (f64, f64),
+    columns: usize,
+    ticks: Vec<u64>,
+}
+
+impl VisitGrid {
+    fn new((x_m, y_m): (f64, f64)) -> Self {
+        let cells = |side: f64| (side / COVERAGE_CELL_M).ceil().clamp(1.0, 1000.0) as usize;
+        let columns = cells(x_m);
+        Self {
+            half_m: (0.5 * x_m, 0.5 * y_m),
+            columns,
+            ticks: vec![0; columns * cells(y_m)],
+        }
+    }
+
+    fn visit(&mut self, x: f64, y: f64) {
+        let rows = self.ticks.len() / self.columns;
+        let index = |v: f64, half: f64, n: usize| {
+            (((v + half) / COVERAGE_CELL_M).floor().max(0.0) as usize).min(n - 1)
+        };
+        let cell = index(y, self.half_m.1, rows) * self.columns + index(x, self.half_m.0, self.columns);
+        if let Some(t) = self.ticks.get_mut(cell) {
+            *t += 1;
+        }
+    }
+
+    fn coverage(&self) -> f64 {
+        let visited = self.ticks.iter().filter(|t| **t > 0).count();
+        visited as f64 / self.ticks.len() as f64
+    }
+
+    fn entropy(&self) -> f64 {
+        let total: u64 = self.ticks.iter().sum();
+        if total == 0 || self.ticks.len() < 2 {
+            return 0.0;
+        }
+        let h: f64 = self
+            .ticks
+            .iter()
+            .filter(|t| **t > 0)
+            .map(|t| {
+                let p = *t as f64 / total as f64;
+                -p * p.ln()
+            })
+            .sum();
+        h / (self.ticks.len() as f64).ln()
+    }
+}
+
 /// Accumulates a [`Summary`] tick by tick.
 #[derive(Clone, Debug)]
 pub struct SummaryBuilder {
@@ -254,14 +363,20 @@ pub struct SummaryBuilder {
     collisions: u32,
     brownouts: u32,
     rescues: u32,
+    rescues_by_day: Vec<u32>,
+    powered_ticks: u64,
+    first_brownout_s: Option<f64>,
     distance_m: f64,
     last_xy_m: Option<(f64, f64)>,
+    visits: VisitGrid,
+    physiology: [Welford; 7],
     tick_ns: LogHistogram,
 }
 
 impl SummaryBuilder {
-    /// An empty summary of scenario `scenario` run with `seed` at `tick_hz`.
-    pub fn new(scenario: &str, seed: u64, tick_hz: u32) -> Self {
+    /// An empty summary of scenario `scenario` run with `seed` at `tick_hz`
+    /// in an arena of `arena_m` (x, y), centred on the origin.
+    pub fn new(scenario: &str, seed: u64, tick_hz: u32, arena_m: (f64, f64)) -> Self {
         Self {
             scenario: scenario.into(),
             seed,
@@ -276,8 +391,13 @@ impl SummaryBuilder {
             collisions: 0,
             brownouts: 0,
             rescues: 0,
+            rescues_by_day: Vec::new(),
+            powered_ticks: 0,
+            first_brownout_s: None,
             distance_m: 0.0,
             last_xy_m: None,
+            visits: VisitGrid::new(arena_m),
+            physiology: [Welford::default(); 7],
             tick_ns: LogHistogram::new(),
         }
     }
@@ -305,14 +425,32 @@ impl SummaryBuilder {
             self.final_soc = Some(soc);
         }
 
+        if t.powered {
+            self.powered_ticks += 1;
+            // A link without introspection reports all zeros; the variance
+            // then stays unknown rather than perfect.
+            if r.physiology.iter().any(|v| *v != 0.0) {
+                for (w, v) in self.physiology.iter_mut().zip(r.physiology) {
+                    w.push(f64::from(v));
+                }
+            }
+        }
         let mut rescued = false;
         for e in events {
             match e.kind {
                 EventKind::Collision => self.collisions += 1,
-                EventKind::Brownout => self.brownouts += 1,
+                EventKind::Brownout => {
+                    self.brownouts += 1;
+                    self.first_brownout_s.get_or_insert(r.sim_s);
+                }
                 EventKind::Rescue { .. } => {
                     self.rescues += 1;
                     rescued = true;
+                    let day = (r.sim_s / DAY_S).max(0.0) as usize;
+                    if self.rescues_by_day.len() <= day {
+                        self.rescues_by_day.resize(day + 1, 0);
+                    }
+                    self.rescues_by_day[day] += 1;
                 }
                 _ => {}
             }
@@ -325,6 +463,7 @@ impl SummaryBuilder {
                 self.distance_m += (x - px).hypot(y - py);
             }
             self.last_xy_m = Some((x, y));
+            self.visits.visit(x, y);
         }
         self.tick_ns.record(tick_ns);
     }
@@ -349,6 +488,12 @@ impl SummaryBuilder {
             self.last_sim_s
         };
         let wall_s = finite(wall_s).max(0.0);
+        let days = (sim_s / DAY_S).ceil().max(1.0) as usize;
+        let mut rescues_by_day = self.rescues_by_day;
+        rescues_by_day.resize(days.max(rescues_by_day.len()), 0);
+        let physiology_variance = (self.physiology[0].n > 1).then(|| {
+            self.physiology.iter().map(Welford::variance).sum::<f64>() / 7.0
+        });
         let real_time_factor = if wall_s > 0.0 {
             finite(sim_s / wall_s)
         } else {
@@ -369,6 +514,12 @@ impl SummaryBuilder {
             distance_m: finite(self.distance_m),
             brownouts: self.brownouts,
             rescues: self.rescues,
+            rescues_by_day,
+            alive_s: self.powered_ticks as f64 * dt_s,
+            first_brownout_s: self.first_brownout_s,
+            coverage: self.visits.coverage(),
+            visit_entropy: self.visits.entropy(),
+            physiology_variance: physiology_variance.map(finite),
             state_hash: format!("{state_hash:016x}"),
             clamped_inputs,
             expectations,

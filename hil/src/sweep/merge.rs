@@ -1,0 +1,529 @@
+//! `rig merge`: rows of one or more sweep folders (whole sweeps or shards)
+//! into one table per condition, with a mean and a 95 % confidence
+//! interval per figure, as `table.csv`, `table.json`, `table.md` and
+//! `report.html` (learning curves and survival curves).
+//!
+//! Invariants: the table depends on the set of rows alone, never on how
+//! they were split across folders or in which order they were written;
+//! wall-clock figures are left out, so the shards of a sweep merge to
+//! exactly the unsharded table.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use plotters::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::SweepError;
+use super::conditions;
+use super::row::{Outcome, Row};
+use crate::record::report::{STYLE, colour, escape, strip_xml_decl};
+use crate::record::summary::DAY_S;
+
+/// A mean with its 95 % confidence interval.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Estimate {
+    /// Samples.
+    pub n: usize,
+    /// Their mean.
+    pub mean: f64,
+    /// Lower end of the interval.
+    pub low: f64,
+    /// Upper end.
+    pub high: f64,
+}
+
+/// Two-sided 97.5 % quantiles of Student's t for 1..=30 degrees of freedom;
+/// 1.96 beyond.
+const T_975: [f64; 30] = [
+    12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
+    2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
+    2.052, 2.048, 2.045, 2.042,
+];
+
+impl Estimate {
+    /// Mean and t-interval of `values`; a single sample has an interval of
+    /// its value alone, none has `None`.
+    pub fn of(values: &[f64]) -> Option<Estimate> {
+        let n = values.len();
+        if n == 0 {
+            return None;
+        }
+        let mean = values.iter().sum::<f64>() / n as f64;
+        if n == 1 {
+            return Some(Estimate {
+                n,
+                mean,
+                low: mean,
+                high: mean,
+            });
+        }
+        let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+        let t = T_975.get(n - 2).copied().unwrap_or(1.96);
+        let half = t * (var / n as f64).sqrt();
+        Some(Estimate {
+            n,
+            mean,
+            low: mean - half,
+            high: mean + half,
+        })
+    }
+
+    /// A proportion's Wilson interval, which stays inside 0..1 and is
+    /// honest at 0 of n and n of n.
+    pub fn proportion(successes: usize, n: usize) -> Option<Estimate> {
+        if n == 0 {
+            return None;
+        }
+        let (z, nf) = (1.96f64, n as f64);
+        let p = successes as f64 / nf;
+        let centre = (p + z * z / (2.0 * nf)) / (1.0 + z * z / nf);
+        let half = z / (1.0 + z * z / nf) * (p * (1.0 - p) / nf + z * z / (4.0 * nf * nf)).sqrt();
+        Some(Estimate {
+            n,
+            mean: p,
+            low: (centre - half).max(0.0),
+            high: (centre + half).min(1.0),
+        })
+    }
+}
+
+/// The figures of the table, in column order: key, heading, unit note.
+pub const FIGURES: [(&str, &str); 9] = [
+    ("survival", "survival (no brownout)"),
+    ("alive_h", "time alive (h)"),
+    ("rescues_per_day", "rescues / day"),
+    ("dock_episodes_per_day", "docking episodes / day"),
+    ("charging_fraction", "charging fraction"),
+    ("physiology_variance", "physiology variance"),
+    ("coverage", "coverage"),
+    ("visit_entropy", "visit entropy"),
+    ("history_divergence", "history divergence"),
+];
+
+/// One condition (with its axis values) over its seeds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Group {
+    /// The condition.
+    pub condition: String,
+    /// What it is, for built-in conditions.
+    pub about: Option<String>,
+    /// Axis values.
+    pub axes: Vec<(String, String)>,
+    /// Seeds run.
+    pub runs: usize,
+    /// Runs that failed: id and error.
+    pub failures: Vec<(String, String)>,
+    /// Each figure of [`FIGURES`] that has samples.
+    pub figures: BTreeMap<String, Estimate>,
+    /// Rescues in simulated day d (index), over the seeds.
+    pub rescues_by_day: Vec<Estimate>,
+    /// Fraction of seeds without a brownout yet, each simulated hour.
+    pub survival_by_hour: Vec<f64>,
+}
+
+/// The merged table.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Table {
+    /// Rows read.
+    pub rows: usize,
+    /// Rows found twice (the same run id in two folders); the first read
+    /// is kept.
+    pub duplicates: usize,
+    /// One entry per condition and axis values, in sweep order.
+    pub groups: Vec<Group>,
+}
+
+/// What `rig merge` wrote.
+#[derive(Clone, Debug)]
+pub struct MergeOutcome {
+    /// The table.
+    pub table: Table,
+    /// The files written.
+    pub files: Vec<PathBuf>,
+}
+
+/// Mean distance of each individual's probe to every other's in the
+/// group: how far apart their pasts put them in the same place.
+fn divergences(probes: &[&[f32]]) -> Vec<f64> {
+    let distance = |a: &[f32], b: &[f32]| {
+        let n = a.len().min(b.len());
+        if n == 0 {
+            return 0.0;
+        }
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| f64::from((x - y).abs()))
+            .sum::<f64>()
+            / n as f64
+    };
+    (0..probes.len())
+        .filter(|_| probes.len() > 1)
+        .map(|i| {
+            let others = (0..probes.len()).filter(|j| *j != i);
+            others.map(|j| distance(probes[i], probes[j])).sum::<f64>() / (probes.len() - 1) as f64
+        })
+        .collect()
+}
+
+fn group(rows: &[&Row]) -> Group {
+    let first = rows[0];
+    let finished: Vec<_> = rows.iter().filter_map(|r| r.summary()).collect();
+    let mut figures = BTreeMap::new();
+    let mut put = |key: &str, e: Option<Estimate>| {
+        if let Some(e) = e {
+            figures.insert(key.to_owned(), e);
+        }
+    };
+    let each = |f: &dyn Fn(&crate::record::Summary) -> Option<f64>| {
+        Estimate::of(&finished.iter().filter_map(|s| f(s)).collect::<Vec<_>>())
+    };
+    let days = |s: &crate::record::Summary| (s.sim_s / DAY_S).max(f64::MIN_POSITIVE);
+    let survivors = finished.iter().filter(|s| s.first_brownout_s.is_none()).count();
+    put("survival", Estimate::proportion(survivors, finished.len()));
+    put("alive_h", each(&|s| Some(s.alive_s / 3600.0)));
+    put("rescues_per_day", each(&|s| Some(f64::from(s.rescues) / days(s))));
+    put(
+        "dock_episodes_per_day",
+        each(&|s| Some(f64::from(s.dock_contacts) / days(s))),
+    );
+    put(
+        "charging_fraction",
+        each(&|s| (s.sim_s > 0.0).then(|| s.charging_s / s.sim_s)),
+    );
+    put("physiology_variance", each(&|s| s.physiology_variance));
+    put("coverage", each(&|s| Some(s.coverage)));
+    put("visit_entropy", each(&|s| Some(s.visit_entropy)));
+    let probes: Vec<&[f32]> = rows
+        .iter()
+        .filter_map(|r| match &r.outcome {
+            Outcome::Finished { probe: Some(p), .. } => Some(p.as_slice()),
+            _ => None,
+        })
+        .collect();
+    put("history_divergence", Estimate::of(&divergences(&probes)));
+
+    let max_days = finished.iter().map(|s| s.rescues_by_day.len()).max().unwrap_or(0);
+    let rescues_by_day = (0..max_days)
+        .filter_map(|d| {
+            let per_seed: Vec<f64> = finished
+                .iter()
+                .filter_map(|s| s.rescues_by_day.get(d).map(|r| f64::from(*r)))
+                .collect();
+            Estimate::of(&per_seed)
+        })
+        .collect();
+    let hours = finished.iter().map(|s| s.sim_s).fold(0.0, f64::max) / 3600.0;
+    let survival_by_hour = (0..=hours.ceil() as usize)
+        .map(|h| {
+            let t_s = h as f64 * 3600.0;
+            let alive = finished
+                .iter()
+                .filter(|s| s.first_brownout_s.is_none_or(|b| b > t_s))
+                .count();
+            alive as f64 / finished.len().max(1) as f64
+        })
+        .collect();
+    Group {
+        condition: first.condition.clone(),
+        about: conditions::describe(&first.condition).map(str::to_owned),
+        axes: first.axes.clone(),
+        runs: rows.len(),
+        failures: rows
+            .iter()
+            .filter_map(|r| match &r.outcome {
+                Outcome::Failed { error } => Some((r.id.clone(), error.clone())),
+                Outcome::Finished { .. } => None,
+            })
+            .collect(),
+        figures,
+        rescues_by_day,
+        survival_by_hour,
+    }
+}
+
+/// The table of `rows`.
+pub fn table(mut rows: Vec<Row>) -> Table {
+    let read = rows.len();
+    rows.sort_by(|a, b| a.index.cmp(&b.index).then_with(|| a.id.cmp(&b.id)));
+    let before = rows.len();
+    rows.dedup_by(|b, a| a.id == b.id);
+    let duplicates = before - rows.len();
+    let mut order: Vec<(String, Vec<(String, String)>)> = Vec::new();
+    let mut members: BTreeMap<(String, Vec<(String, String)>), Vec<&Row>> = BTreeMap::new();
+    for r in &rows {
+        let key = (r.condition.clone(), r.axes.clone());
+        if !members.contains_key(&key) {
+            order.push(key.clone());
+        }
+        members.entry(key).or_default().push(r);
+    }
+    Table {
+        rows: read,
+        duplicates,
+        groups: order.iter().map(|k| group(&members[k])).collect(),
+    }
+}
+
+/// Reads the rows under every folder in `dirs` and writes the table and
+/// report into `out_dir`.
+///
+/// # Errors
+///
+/// [`SweepError::NoRows`] when there are none, a damaged row, or a file
+/// that cannot be written.
+pub fn merge(dirs: &[PathBuf], out_dir: &Path) -> Result<MergeOutcome, SweepError> {
+    let mut rows = Vec::new();
+    for dir in dirs {
+        rows.extend(Row::read_all(dir)?);
+    }
+    if rows.is_empty() {
+        return Err(SweepError::NoRows {
+            dirs: dirs.to_vec(),
+        });
+    }
+    let table = table(rows);
+    std::fs::create_dir_all(out_dir).map_err(|source| SweepError::Write {
+        path: out_dir.to_path_buf(),
+        source,
+    })?;
+    let json = serde_json::to_string_pretty(&table).unwrap_or_default() + "\n";
+    let outputs = [
+        ("table.csv", csv(&table)),
+        ("table.json", json),
+        ("table.md", markdown(&table)),
+        ("report.html", html(&table)),
+    ];
+    let mut files = Vec::new();
+    for (name, text) in outputs {
+        let path = out_dir.join(name);
+        std::fs::write(&path, text).map_err(|source| SweepError::Write {
+            path: path.clone(),
+            source,
+        })?;
+        files.push(path);
+    }
+    Ok(MergeOutcome { table, files })
+}
+
+/// The group's name: its condition and axis values.
+fn label(g: &Group) -> String {
+    let mut s = g.condition.clone();
+    for (k, v) in &g.axes {
+        let short = k.rsplit('.').next().unwrap_or(k);
+        let _ = write!(s, " {short}={v}");
+    }
+    s
+}
+
+fn csv(table: &Table) -> String {
+    let axis_keys: Vec<String> = table
+        .groups
+        .first()
+        .map(|g| g.axes.iter().map(|(k, _)| k.clone()).collect())
+        .unwrap_or_default();
+    let quote = |s: &str| {
+        if s.contains([',', '"', '\n']) {
+            format!("\"{}\"", s.replace('"', "\"\""))
+        } else {
+            s.to_owned()
+        }
+    };
+    let mut header = vec!["condition".to_owned()];
+    header.extend(axis_keys.iter().cloned());
+    header.extend(["runs".into(), "failed".into()]);
+    for (key, _) in FIGURES {
+        header.extend([format!("{key}_mean"), format!("{key}_low"), format!("{key}_high")]);
+    }
+    let mut out = header.iter().map(|h| quote(h)).collect::<Vec<_>>().join(",") + "\n";
+    for g in &table.groups {
+        let mut cells = vec![g.condition.clone()];
+        cells.extend(g.axes.iter().map(|(_, v)| v.clone()));
+        cells.extend([g.runs.to_string(), g.failures.len().to_string()]);
+        for (key, _) in FIGURES {
+            match g.figures.get(key) {
+                Some(e) => cells.extend([e.mean, e.low, e.high].map(|v| format!("{v}"))),
+                None => cells.extend([String::new(), String::new(), String::new()]),
+            }
+        }
+        out.push_str(&cells.iter().map(|c| quote(c)).collect::<Vec<_>>().join(","));
+        out.push('\n');
+    }
+    out
+}
+
+/// A figure as `mean [low, high]`, to three significant places.
+fn cell(e: Option<&Estimate>) -> String {
+    match e {
+        None => "n/a".into(),
+        Some(e) if e.n == 1 => format!("{:.3}", e.mean),
+        Some(e) => format!("{:.3} [{:.3}, {:.3}]", e.mean, e.low, e.high),
+    }
+}
+
+fn markdown(table: &Table) -> String {
+    let mut out = String::from("| condition | runs (failed) |");
+    for (_, heading) in FIGURES {
+        let _ = write!(out, " {heading} |");
+    }
+    out.push_str("\n|---|---|");
+    out.push_str(&"---|".repeat(FIGURES.len()));
+    out.push('\n');
+    for g in &table.groups {
+        let _ = write!(out, "| {} | {} ({}) |", label(g), g.runs, g.failures.len());
+        for (key, _) in FIGURES {
+            let _ = write!(out, " {} |", cell(g.figures.get(key)));
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// One line per group over an x axis, as an inline SVG.
+fn curves_svg(
+    title: &str,
+    x_desc: &str,
+    y_desc: &str,
+    lines: &[(String, Vec<(f64, f64)>)],
+) -> Result<String, String> {
+    let e = |x: &dyn std::fmt::Display| x.to_string();
+    let points = lines.iter().flat_map(|(_, p)| p);
+    let x_max = points.clone().map(|p| p.0).fold(1.0, f64::max);
+    let y_max = points.map(|p| p.1).fold(1.0, f64::max) * 1.05;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (960, 320)).into_drawing_area();
+        root.fill(&WHITE).map_err(|x| e(&x))?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 16))
+            .margin(8)
+            .x_label_area_size(32)
+            .y_label_area_size(56)
+            .build_cartesian_2d(0.0..x_max, 0.0..y_max)
+            .map_err(|x| e(&x))?;
+        chart
+            .configure_mesh()
+            .x_desc(x_desc)
+            .y_desc(y_desc)
+            .max_light_lines(0)
+            .draw()
+            .map_err(|x| e(&x))?;
+        for (i, (name, points)) in lines.iter().enumerate() {
+            let c = colour(i);
+            chart
+                .draw_series(LineSeries::new(points.clone(), c.stroke_width(2)))
+                .map_err(|x| e(&x))?
+                .label(name.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], c));
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .label_font(("sans-serif", 11))
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(200, 200, 200))
+            .draw()
+            .map_err(|x| e(&x))?;
+        root.present().map_err(|x| e(&x))?;
+    }
+    Ok(strip_xml_decl(svg))
+}
+
+fn html(table: &Table) -> String {
+    let mut out = String::from("<!DOCTYPE html>\n<html>\n<head>\n<meta charset=\"utf-8\">\n<title>sweep table</title>\n");
+    out.push_str(STYLE);
+    out.push_str("</head>\n<body>\n<h1>Sweep table</h1>\n");
+    let _ = writeln!(
+        out,
+        "<p class=\"note\">{} rows, {} duplicates ignored. Each cell: mean [95 % confidence interval] over seeds; survival uses the Wilson interval. Conditions marked NOT the organism are observer-side comparators.</p>",
+        table.rows, table.duplicates
+    );
+    out.push_str("<table>\n<tr><th>condition</th><th>runs (failed)</th>");
+    for (_, heading) in FIGURES {
+        let _ = write!(out, "<th>{}</th>", escape(heading));
+    }
+    out.push_str("</tr>\n");
+    for g in &table.groups {
+        let about = g.about.as_deref().map(|a| format!("<br><span class=\"note\">{}</span>", escape(a)));
+        let _ = write!(
+            out,
+            "<tr><td>{}{}</td><td>{} ({})</td>",
+            escape(&label(g)),
+            about.unwrap_or_default(),
+            g.runs,
+            g.failures.len()
+        );
+        for (key, _) in FIGURES {
+            let _ = write!(out, "<td>{}</td>", escape(&cell(g.figures.get(key))));
+        }
+        out.push_str("</tr>\n");
+    }
+    out.push_str("</table>\n");
+    let learning: Vec<_> = table
+        .groups
+        .iter()
+        .map(|g| {
+            let points = g.rescues_by_day.iter().enumerate();
+            (label(g), points.map(|(d, e)| (d as f64 + 1.0, e.mean)).collect())
+        })
+        .collect();
+    let survival: Vec<_> = table
+        .groups
+        .iter()
+        .map(|g| {
+            let points = g.survival_by_hour.iter().enumerate();
+            (label(g), points.map(|(h, f)| (h as f64, *f)).collect())
+        })
+        .collect();
+    for chart in [
+        curves_svg("Learning curves: rescues per simulated day", "day", "rescues (mean over seeds)", &learning),
+        curves_svg("Survival: fraction of seeds without a brownout yet", "simulated hours", "fraction", &survival),
+    ] {
+        match chart {
+            Ok(svg) => out.push_str(&svg),
+            Err(e) => {
+                let _ = writeln!(out, "<p class=\"fail\">chart failed: {}</p>", escape(&e));
+            }
+        }
+    }
+    let failures: Vec<_> = table.groups.iter().flat_map(|g| &g.failures).collect();
+    if !failures.is_empty() {
+        out.push_str("<h2>Failed runs</h2>\n<table>\n");
+        for (id, error) in failures {
+            let _ = writeln!(out, "<tr><td>{}</td><td>{}</td></tr>", escape(id), escape(error));
+        }
+        out.push_str("</table>\n");
+    }
+    out.push_str("</body>\n</html>\n");
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn intervals_widen_with_spread_and_narrow_with_samples() {
+        let e = Estimate::of(&[1.0, 2.0, 3.0]).expect("samples");
+        assert!((e.mean - 2.0).abs() < 1e-12);
+        // s = 1, t(2) = 4.303: half-width 4.303 / sqrt(3).
+        assert!((e.high - e.mean - 4.303 / 3f64.sqrt()).abs() < 1e-9);
+        let wider = Estimate::of(&[0.0, 2.0, 4.0]).expect("samples");
+        assert!(wider.high - wider.low > e.high - e.low);
+        assert!(Estimate::of(&[]).is_none());
+        let p = Estimate::proportion(0, 5).expect("n > 0");
+        assert_eq!((p.mean, p.low), (0.0, 0.0));
+        assert!(p.high > 0.3 && p.high < 0.6, "{p:?}");
+    }
+
+    #[test]
+    fn divergence_is_zero_for_identical_probes_and_grows_with_difference() {
+        let a = [0.5f32, 0.5, 0.5];
+        let b = [0.5f32, 0.7, 0.9];
+        assert_eq!(divergences(&[&a, &a]), [0.0, 0.0]);
+        let d = divergences(&[&a, &b]);
+        assert!((d[0] - 0.2).abs() < 1e-6, "{d:?}");
+        assert!(divergences(&[&a]).is_empty());
+    }
+}

@@ -1,0 +1,130 @@
+//! A row: one run's result, as `rows/<id>.json` in a sweep's folder.
+//!
+//! Invariants: a row file is written whole or not at all (written beside,
+//! then renamed), so a sweep killed mid-write resumes cleanly.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::SweepError;
+use super::plan::PlannedRun;
+use crate::record::Summary;
+
+/// One run's result.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Row {
+    /// Position in the whole sweep's order.
+    pub index: usize,
+    /// The run's id (see [`PlannedRun::id`]).
+    pub id: String,
+    /// Its condition.
+    pub condition: String,
+    /// Its axis values, as TOML text.
+    pub axes: Vec<(String, String)>,
+    /// Its seed.
+    pub seed: u64,
+    /// What happened.
+    #[serde(flatten)]
+    pub outcome: Outcome,
+}
+
+/// How a run ended.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "status", rename_all = "snake_case")]
+pub enum Outcome {
+    /// It ran to the end (its expectations may still have failed).
+    Finished {
+        /// Its `summary.json`.
+        summary: Box<Summary>,
+        /// The history probe's actions: per second, each actuator's mean
+        /// as a fraction of its range; absent without `[history]`.
+        #[serde(default)]
+        probe: Option<Vec<f32>>,
+    },
+    /// It could not run or did not finish: an invalid scenario, a link or
+    /// twin error, a panic.
+    Failed {
+        /// The error and its causes, one line.
+        error: String,
+    },
+}
+
+impl Row {
+    /// A row for `run`.
+    pub fn new(run: &PlannedRun, outcome: Outcome) -> Row {
+        Row {
+            index: run.index,
+            id: run.id.clone(),
+            condition: run.condition.clone(),
+            axes: run.axes.clone(),
+            seed: run.seed,
+            outcome,
+        }
+    }
+
+    /// The summary, if the run finished.
+    pub fn summary(&self) -> Option<&Summary> {
+        match &self.outcome {
+            Outcome::Finished { summary, .. } => Some(summary),
+            Outcome::Failed { .. } => None,
+        }
+    }
+
+    /// Where the row of run `id` lives under the sweep folder `dir`.
+    pub fn path(dir: &Path, id: &str) -> PathBuf {
+        dir.join("rows").join(format!("{id}.json"))
+    }
+
+    /// Writes the row under `dir`, atomically.
+    pub fn write(&self, dir: &Path) -> Result<(), SweepError> {
+        let path = Row::path(dir, &self.id);
+        let fail = |source| SweepError::Write {
+            path: path.clone(),
+            source,
+        };
+        if let Some(folder) = path.parent() {
+            std::fs::create_dir_all(folder).map_err(fail)?;
+        }
+        let mut text = serde_json::to_string_pretty(self)
+            .map_err(|e| fail(std::io::Error::other(e)))?;
+        text.push('\n');
+        let partial = path.with_extension("json.partial");
+        std::fs::write(&partial, text).map_err(fail)?;
+        std::fs::rename(&partial, &path).map_err(fail)
+    }
+
+    /// Reads a row file.
+    pub fn read(path: &Path) -> Result<Row, SweepError> {
+        let bytes = std::fs::read(path).map_err(|source| SweepError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        serde_json::from_slice(&bytes).map_err(|source| SweepError::BadRow {
+            path: path.to_path_buf(),
+            source,
+        })
+    }
+
+    /// Every row under the sweep folder `dir`, in file-name order.
+    pub fn read_all(dir: &Path) -> Result<Vec<Row>, SweepError> {
+        let folder = dir.join("rows");
+        let entries = match std::fs::read_dir(&folder) {
+            Ok(e) => e,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+            Err(source) => {
+                return Err(SweepError::Read {
+                    path: folder,
+                    source,
+                });
+            }
+        };
+        let mut paths: Vec<PathBuf> = entries
+            .filter_map(Result::ok)
+            .map(|e| e.path())
+            .filter(|p| p.extension().is_some_and(|x| x == "json"))
+            .collect();
+        paths.sort();
+        paths.iter().map(|p| Row::read(p)).collect()
+    }
+}
