@@ -26,7 +26,7 @@ use emergent_twin::world::{ActuatorCommand, PlanarPose, StationPhase, World};
 use crate::body_adapter::{ACTUATORS, BodyAdapter, SENSORS};
 use crate::error::RigError;
 use crate::expectation::Checker;
-use crate::link::{Link, LinkError, TickAnswer};
+use crate::link::{Boot, Link, LinkError, TickAnswer};
 use crate::record::{
     self, ExpectationResult, ReportBuilder, RunMeta, Summary, SummaryBuilder, TelemetryWriter,
 };
@@ -164,6 +164,12 @@ pub fn run(
     let mut checker = Checker::new(&scenario.expectations, &names);
 
     let boot = link.configure(&config)?;
+    // What a forgetful organism is reborn as after each brownout.
+    let newborn = if scenario.organism.forget_at_brownout {
+        Some(link.life_state()?)
+    } else {
+        None
+    };
     if let (Some(blob), Some(path)) = (&initial_life, &options.life) {
         link.restore_life(blob).map_err(|e| RigError::Life {
             path: path.clone(),
@@ -225,7 +231,14 @@ pub fn run(
                 kind: EventKind::Brownout,
             });
         } else if !powered && step.rail_on {
-            let boot = match link.power_on() {
+            let booted = link.power_on().and_then(|boot| match &newborn {
+                Some(blob) => link.restore_life(blob).map(|()| Boot {
+                    restored: false,
+                    ..boot
+                }),
+                None => Ok(boot),
+            });
+            let boot = match booted {
                 Ok(boot) => boot,
                 Err(e) => {
                     link_failure = Some(e);

@@ -154,9 +154,14 @@ fn run_sweep(
     Ok(exit::SUCCESS)
 }
 
-/// The firmware compiled for the host, as a link for `scenario`.
+/// The link for `scenario` on the host: its comparator if it names one,
+/// else the firmware compiled for the host.
 pub fn native_link(scenario: &Scenario) -> Result<Box<dyn Link>, RigError> {
-    Ok(Box::new(NativeLink::new(snapshot_ticks(scenario))?))
+    let seed = crate::scenario::derive_seed(scenario.run.seed, "comparator");
+    match crate::comparator::comparator_link(scenario.run.controller, seed) {
+        Some(link) => Ok(link),
+        None => Ok(Box::new(NativeLink::new(snapshot_ticks(scenario))?)),
+    }
 }
 
 /// `rig run`.
@@ -321,6 +326,12 @@ fn open_link(
     backend: &Backend,
     emu: &mut Option<BoardEmu>,
 ) -> Result<Box<dyn Link>, RigError> {
+    if scenario.run.controller.is_comparator() && *backend != Backend::Native {
+        return Err(RigError::Backend(format!(
+            "controller `{}` is an observer-side comparator: it runs on the host only",
+            scenario.run.controller.name()
+        )));
+    }
     let options = SerialOptions {
         snapshot_every_ticks: snapshot_ticks(scenario),
         ..SerialOptions::default()

@@ -32,6 +32,10 @@ pub struct OrganismSpec {
     pub params: OrganismParams,
     /// Mechanisms switched off; channel masks index the resolved body.
     pub ablations: Ablations,
+    /// No persistence across brownouts: each boot after a power cut starts
+    /// a newborn life, as if the snapshot were lost with RAM. A rig-side
+    /// switch: the firmware's flash is what it drops.
+    pub forget_at_brownout: bool,
 }
 
 impl Default for OrganismSpec {
@@ -39,6 +43,7 @@ impl Default for OrganismSpec {
         Self {
             params: OrganismParams::DEFAULT,
             ablations: Ablations::default(),
+            forget_at_brownout: false,
         }
     }
 }
@@ -68,6 +73,8 @@ struct RawAblations {
     flat_drives: bool,
     #[serde(default)]
     energy_decoupled: bool,
+    #[serde(default)]
+    forget_at_brownout: bool,
     #[serde(default)]
     masked_channels: Vec<String>,
     #[serde(default)]
@@ -331,6 +338,7 @@ impl RawOrganism {
                 )?,
                 energy_decoupled: a.energy_decoupled,
             },
+            forget_at_brownout: a.forget_at_brownout,
         })
     }
 }

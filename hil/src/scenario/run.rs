@@ -6,10 +6,15 @@
 //! `physics_hz` a multiple of `tick_hz` (at most [`MAX_PHYSICS_HZ`]), a
 //! finite positive `duration_s` whose tick count fits a `u32`, a finite
 //! positive `snapshot_every_s`, and a seed TOML can write back.
+//!
+//! `controller = "axis-docker"` or `"random-walk"` puts an observer-side
+//! comparator in the firmware's place (see [`crate::comparator`]); the
+//! default is the organism.
 
 use serde::Deserialize;
 
 use super::document::{Document, Seg};
+use crate::comparator::Controller;
 use super::error::ScenarioError;
 
 /// The control tick rates the firmware is built for.
@@ -35,6 +40,8 @@ pub struct RunSpec {
     pub physics_hz: u32,
     /// Virtual time between life-state snapshots, seconds.
     pub snapshot_every_s: f64,
+    /// Who drives the robot: the firmware, or an observer-side comparator.
+    pub controller: Controller,
 }
 
 impl RunSpec {
@@ -74,6 +81,8 @@ pub(crate) struct RawRun {
     pub tick_hz: Option<u32>,
     pub physics_hz: Option<u32>,
     pub snapshot_every_s: Option<f64>,
+    #[serde(default)]
+    pub controller: Controller,
 }
 
 fn run_key(key: &str) -> [Seg<'_>; 2] {
@@ -160,6 +169,7 @@ impl RawRun {
             tick_hz,
             physics_hz,
             snapshot_every_s,
+            controller: self.controller,
         })
     }
 }

@@ -76,7 +76,8 @@ fn a_minimal_scenario_takes_every_default() {
             duration_s: 30.0,
             tick_hz: 20,
             physics_hz: 240,
-            snapshot_every_s: 60.0
+            snapshot_every_s: 60.0,
+            controller: crate::comparator::Controller::Organism,
         }
     );
     assert_eq!(s.world.physics.physics_hz, 240.0);

@@ -1,0 +1,174 @@
+//! `rig sweep` and `rig merge` over a small sweep of real runs: shards
+//! merge to the unsharded table, a second call resumes past finished
+//! rows, and an invalid run is a failed row, not a crashed sweep.
+
+use std::path::{Path, PathBuf};
+
+use emergent_hil::cli::main_with;
+use emergent_hil::exit;
+use emergent_hil::sweep::{self, Outcome, Row, Shard, SweepFile, SweepOptions};
+
+/// Two conditions that run, one whose tick rate no firmware accepts, and
+/// an axis over the lure: 3 × 2 × 2 = 12 runs of 20 s, each with a 5 s
+/// history probe.
+const SWEEP: &str = r#"
+[sweep]
+scenario = "../../scenarios/dock-approach.toml"
+seeds = [1, 2]
+duration_s = 20
+conditions = ["full", "random-walk", { name = "broken", set = { "run.tick_hz" = 99 } }]
+
+[sweep.set]
+"run.physics_hz" = 120
+
+[[axes]]
+key = "world.robot.start.x_m"
+values = [-0.4, -0.2]
+
+[history]
+probe_s = 5
+"#;
+
+/// A fresh folder with the sweep file two levels below the repository
+/// root, as its relative scenario path expects.
+fn workspace(name: &str) -> (PathBuf, SweepFile) {
+    let dir = std::env::temp_dir().join(format!("emergent-sweep-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let text = SWEEP.replace(
+        "../../scenarios",
+        &root.join("scenarios").display().to_string(),
+    );
+    let path = dir.join("test.toml");
+    std::fs::write(&path, &text).expect("write sweep");
+    let file = SweepFile::load(&path).expect("valid sweep file");
+    (dir, file)
+}
+
+fn options(out: &Path, jobs: usize, shard: Shard) -> SweepOptions {
+    SweepOptions {
+        out_dir: out.to_path_buf(),
+        jobs,
+        shard,
+        progress: false,
+    }
+}
+
+#[test]
+fn three_shards_merge_to_exactly_the_unsharded_table() {
+    let (dir, file) = workspace("shards");
+    let whole = dir.join("whole");
+    let outcome = sweep::sweep(&file, &options(&whole, 2, Shard::ALL)).expect("sweep runs");
+    assert_eq!(outcome.planned, 12);
+    assert_eq!(outcome.finished + outcome.failed.len(), 12);
+    let mut shard_dirs = Vec::new();
+    for index in 1..=3 {
+        let out = dir.join(format!("shard-{index}"));
+        let shard = Shard { index, count: 3 };
+        let o = sweep::sweep(&file, &options(&out, 1, shard)).expect("shard runs");
+        assert_eq!(o.planned, 4, "shard {index}");
+        shard_dirs.push(out);
+    }
+    let merged_whole = sweep::merge(&[whole], &dir.join("report-whole")).expect("merge");
+    let merged_shards = sweep::merge(&shard_dirs, &dir.join("report-shards")).expect("merge");
+    assert_eq!(merged_whole.table, merged_shards.table);
+    for file in ["table.csv", "table.json", "table.md"] {
+        let a = std::fs::read_to_string(dir.join("report-whole").join(file)).expect("written");
+        let b = std::fs::read_to_string(dir.join("report-shards").join(file)).expect("written");
+        assert_eq!(a, b, "{file}");
+    }
+    // Six groups: three conditions × two start points.
+    let table = &merged_whole.table;
+    assert_eq!(table.groups.len(), 6);
+    let full = &table.groups[0];
+    assert_eq!(full.condition, "full");
+    assert_eq!(full.runs, 2);
+    assert!(full.failures.is_empty());
+    for figure in ["survival", "coverage", "visit_entropy", "history_divergence"] {
+        assert!(full.figures.contains_key(figure), "{figure}: {full:?}");
+    }
+    // The organism reports its physiology; the comparator has none.
+    assert!(full.figures.contains_key("physiology_variance"));
+    let walk = &table.groups[2];
+    assert_eq!(walk.condition, "random-walk");
+    assert!(!walk.figures.contains_key("physiology_variance"));
+    // A comparator has no past: its two individuals act alike in the probe.
+    assert_eq!(walk.figures["history_divergence"].mean, 0.0);
+    let html = std::fs::read_to_string(dir.join("report-whole/report.html")).expect("html");
+    assert!(html.contains("<svg") && html.contains("NOT the organism"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_resumed_sweep_skips_finished_runs_and_an_invalid_run_is_a_failed_row() {
+    let (dir, file) = workspace("resume");
+    let out = dir.join("out");
+    let shard = Shard::parse("2/2").expect("valid shard");
+    let first = sweep::sweep(&file, &options(&out, 2, shard)).expect("sweep runs");
+    assert_eq!((first.planned, first.skipped), (6, 0));
+    // The broken condition's runs in this shard are failed rows naming why.
+    assert_eq!(first.failed.len(), 2, "{first:?}");
+    for id in &first.failed {
+        let row = Row::read(&Row::path(&out, id)).expect("a failed row is written");
+        assert_eq!(row.condition, "broken");
+        match row.outcome {
+            Outcome::Failed { error } => assert!(error.contains("tick_hz"), "{error}"),
+            Outcome::Finished { .. } => panic!("{id} finished"),
+        }
+    }
+    let rows_before = Row::read_all(&out).expect("rows");
+    assert_eq!(rows_before.len(), 6);
+
+    let again = sweep::sweep(&file, &options(&out, 2, shard)).expect("resume");
+    assert_eq!((again.skipped, again.finished, again.failed.len()), (6, 0, 0));
+    assert_eq!(Row::read_all(&out).expect("rows"), rows_before);
+
+    // A lost row is the one run done again.
+    let lost = &rows_before[0].id;
+    std::fs::remove_file(Row::path(&out, lost)).expect("remove a row");
+    let third = sweep::sweep(&file, &options(&out, 1, shard)).expect("resume");
+    assert_eq!(third.skipped, 5);
+    assert_eq!(third.finished + third.failed.len(), 1);
+    let redone = Row::read(&Row::path(&out, lost)).expect("redone");
+    let before = &rows_before[0];
+    assert_eq!(
+        redone.summary().map(|s| &s.state_hash),
+        before.summary().map(|s| &s.state_hash),
+        "the same run gives the same result"
+    );
+
+    // The CLI merges the failures into the table rather than failing.
+    let report = dir.join("report");
+    let code = main_with(
+        ["rig", "merge", &out.display().to_string(), "--out"]
+            .into_iter()
+            .map(Into::into)
+            .chain(std::iter::once(report.clone().into_os_string())),
+    );
+    assert_eq!(code, exit::SUCCESS);
+    let csv = std::fs::read_to_string(report.join("table.csv")).expect("csv");
+    let broken: Vec<&str> = csv.lines().filter(|l| l.starts_with("broken")).collect();
+    assert_eq!(broken.len(), 2, "{csv}");
+    assert!(broken.iter().all(|l| l.contains(",1,1,")), "{csv}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_bad_sweep_file_exits_2_naming_the_key() {
+    let (dir, _) = workspace("bad");
+    let path = dir.join("bad.toml");
+    std::fs::write(
+        &path,
+        "[sweep]\nscenario = \"a.toml\"\nseeds = [1]\nconditions = [\"no-nose\"]\n",
+    )
+    .expect("write");
+    let code = main_with(
+        ["rig", "sweep", &path.display().to_string(), "--out"]
+            .into_iter()
+            .map(Into::into)
+            .chain(std::iter::once(dir.join("out").into_os_string())),
+    );
+    assert_eq!(code, exit::BAD_INPUT);
+    let _ = std::fs::remove_dir_all(&dir);
+}
