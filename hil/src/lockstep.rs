@@ -54,6 +54,8 @@ pub struct RunOptions {
     pub life: Option<PathBuf>,
     /// How progress is shown.
     pub progress: Progress,
+    /// Where the firmware runs, as the summary names it (`native`, `qemu` ...).
+    pub backend: String,
 }
 
 /// How a run shows its progress.
@@ -391,6 +393,9 @@ pub fn run(
     let state_hash = fnv1a(world.state_hash(), &blob);
     let wall_s = wall.elapsed().as_secs_f64();
     let mut summary = summary.finish(wall_s, state_hash, adapter.clamped_inputs(), Vec::new());
+    summary.controller = run.controller.name().into();
+    summary.backend = options.backend.clone();
+    summary.serial = link.serial_stats();
     let verdicts = checker.finish(&|field| summary.field(field));
     let passed = verdicts.iter().all(|v| v.passed);
     summary.expectations = verdicts

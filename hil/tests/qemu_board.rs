@@ -235,6 +235,7 @@ fn run_recorded(
             outputs: Outputs::All,
             life: None,
             progress: Progress::Hidden,
+            backend: "qemu".into(),
         },
     )
     .expect("the run completes");

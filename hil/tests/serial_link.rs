@@ -48,12 +48,13 @@ fn pty_pair() -> Option<(TTYPort, TTYPort)> {
     }
 }
 
-fn options(dir: &Path) -> RunOptions {
+fn options(dir: &Path, backend: &str) -> RunOptions {
     RunOptions {
         out_dir: dir.to_path_buf(),
         outputs: Outputs::All,
         life: None,
         progress: Progress::Hidden,
+        backend: backend.into(),
     }
 }
 
@@ -71,12 +72,12 @@ fn native_and_board_emu_over_a_pty_give_identical_actions_and_state_hash() {
     let scenario = dock_approach(10.0);
     let native_dir = out_dir("native");
     let mut native = NativeLink::new(600).expect("native link");
-    let a = lockstep::run(&scenario, &mut native, &options(&native_dir)).expect("native run");
+    let a = lockstep::run(&scenario, &mut native, &options(&native_dir, "native")).expect("native run");
 
     let emu = BoardEmu::spawn(board).expect("emulator starts");
     let serial_dir = out_dir("serial");
     let mut link = SerialLink::open(Box::new(host), SerialOptions::default()).expect("hello");
-    let b = lockstep::run(&scenario, &mut link, &options(&serial_dir)).expect("serial run");
+    let b = lockstep::run(&scenario, &mut link, &options(&serial_dir, "board-emu")).expect("serial run");
     drop(link);
     drop(emu);
 
@@ -84,6 +85,14 @@ fn native_and_board_emu_over_a_pty_give_identical_actions_and_state_hash() {
     assert_eq!(fa.len(), 200);
     assert_eq!(fa, fb);
     assert_eq!(a.summary.state_hash, b.summary.state_hash);
+    assert_eq!(
+        (a.summary.backend.as_str(), b.summary.backend.as_str()),
+        ("native", "board-emu")
+    );
+    assert_eq!(a.summary.serial, None, "the native link has no line");
+    let line = b.summary.serial.expect("the serial link reports its line");
+    assert_eq!(line.ticks, 200);
+    assert_eq!(line.retransmissions, 0);
 }
 
 use emergent_hil::link::faults::{FaultPlan, FaultRates, FaultyStream};
@@ -113,7 +122,7 @@ fn faulty_run(
         snapshot_every_ticks: 50,
     };
     let mut link = SerialLink::over(Box::new(stream), options_serial).expect("hello");
-    let outcome = lockstep::run(&scenario, &mut link, &options(&dir));
+    let outcome = lockstep::run(&scenario, &mut link, &options(&dir, "board-emu"));
     drop(link);
     drop(emu);
     Some((dir, outcome))
@@ -123,7 +132,7 @@ fn faulty_run(
 fn corrupted_dropped_and_duplicated_bytes_change_no_action_and_lose_no_tick() {
     let clean = out_dir("clean");
     let mut native = NativeLink::new(600).expect("native link");
-    let a = lockstep::run(&dock_approach(10.0), &mut native, &options(&clean)).expect("clean run");
+    let a = lockstep::run(&dock_approach(10.0), &mut native, &options(&clean, "native")).expect("clean run");
     let plan = FaultPlan {
         rates: FaultRates {
             corrupt: 0.0005,
@@ -143,6 +152,11 @@ fn corrupted_dropped_and_duplicated_bytes_change_no_action_and_lose_no_tick() {
     assert_eq!(ticks, (0..200).collect::<Vec<u32>>(), "every tick once");
     assert_eq!(got, frames(&clean));
     assert_eq!(a.summary.state_hash, b.summary.state_hash);
+    let line = b.summary.serial.expect("line figures in the summary");
+    assert!(
+        line.retransmissions + line.bad_frames > 0,
+        "the faults show in the summary: {line:?}"
+    );
 }
 
 #[test]
@@ -154,8 +168,57 @@ fn a_board_reset_mid_run_is_survived_from_the_host_snapshot() {
     let Some((dir, outcome)) = faulty_run("reset", plan) else {
         return;
     };
-    outcome.expect("the run survives the reset");
+    let outcome = outcome.expect("the run survives the reset");
     assert_eq!(frames(&dir).len(), 200);
+    let line = outcome.summary.serial.expect("line figures in the summary");
+    assert!(line.board_resets >= 1, "{line:?}");
+}
+
+#[test]
+fn a_brownout_over_serial_cuts_the_board_and_boots_it_from_the_host_snapshot() {
+    let Some((host, board)) = pty_pair() else {
+        return;
+    };
+    // Flat at 3 s, a fresh battery 1 s later: the board goes dark and boots.
+    let text = std::fs::read_to_string(root().join("scenarios/dock-approach.toml"))
+        .expect("scenario reads")
+        .replace(
+            "[rescue]\nkind = \"none\"",
+            "[rescue]\nkind = \"battery_swap\"\nafter_s = 1",
+        )
+        + "\n[[perturbations]]\nat_s = 3\naction = \"set_soc\"\nsoc = 0.0\n";
+    let scenario = Scenario::parse(&text, "brownout.toml")
+        .and_then(|s| s.with_overrides(None, Some(10.0)))
+        .expect("the brownout scenario parses");
+    let emu = BoardEmu::spawn(board).expect("emulator starts");
+    let serial = SerialOptions {
+        snapshot_every_ticks: 20,
+        ..SerialOptions::default()
+    };
+    let mut link = SerialLink::open(Box::new(host), serial).expect("hello");
+    let dir = out_dir("brownout");
+    let outcome = lockstep::run(&scenario, &mut link, &options(&dir, "board-emu"))
+        .expect("the run survives the brownout");
+    drop(link);
+    drop(emu);
+    let s = &outcome.summary;
+    assert_eq!((s.brownouts, s.rescues), (1, 1), "{s:?}");
+    let recording = read_recording(&dir.join("telemetry.mcap")).expect("telemetry");
+    assert_eq!(recording.frames.len(), 200, "every tick recorded once");
+    let dark = recording.frames.iter().filter(|f| !f.powered).count();
+    assert!(dark > 0 && dark < 200, "{dark} dark ticks");
+    let boots: Vec<_> = recording
+        .events
+        .iter()
+        .filter_map(|e| match e.kind {
+            emergent_hil::signals::EventKind::Boot { restored } => Some((e.tick, restored)),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(boots.len(), 2, "power-up and the boot after the brownout: {boots:?}");
+    assert!(boots[1].1, "the board resumed from the host's snapshot");
+    let line = s.serial.expect("line figures");
+    assert!(line.snapshots >= 1, "{line:?}");
 }
 
 #[test]

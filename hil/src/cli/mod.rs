@@ -195,6 +195,7 @@ fn run(
             } else {
                 Progress::Hidden
             },
+            backend: backend.label(),
         },
     )?;
     let s = &outcome.summary;
@@ -254,6 +255,17 @@ pub enum Backend {
 pub const DEFAULT_BAUD: u32 = 115_200;
 
 impl Backend {
+    /// The backend as `--backend` writes it, with the defaults filled in.
+    pub fn label(&self) -> String {
+        match self {
+            Self::Native => "native".into(),
+            Self::BoardEmu => "board-emu".into(),
+            Self::Qemu { image: None } => "qemu".into(),
+            Self::Qemu { image: Some(image) } => format!("qemu:{}", image.display()),
+            Self::Serial { port, baud } => format!("serial:{port}@{baud}"),
+        }
+    }
+
     /// Parses `native`, `board-emu` or `serial:PORT[@BAUD]`.
     pub fn parse(text: &str) -> Result<Self, RigError> {
         let bad = || {

@@ -124,4 +124,10 @@ pub trait Link {
 
     /// Replaces the life with one from a blob.
     fn restore_life(&mut self, blob: &[u8]) -> Result<(), LinkError>;
+
+    /// How the serial line has fared, for the run's summary; a link with
+    /// no line has none.
+    fn serial_stats(&self) -> Option<serial::SerialStats> {
+        None
+    }
 }

@@ -394,4 +394,8 @@ impl Link for QemuLink {
     fn restore_life(&mut self, blob: &[u8]) -> Result<(), LinkError> {
         self.serial.restore_life(blob)
     }
+
+    fn serial_stats(&self) -> Option<super::serial::SerialStats> {
+        self.serial.serial_stats()
+    }
 }

@@ -68,7 +68,7 @@ impl Default for SerialOptions {
 }
 
 /// How the link has fared, for the run's report.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct SerialStats {
     /// Sensor frames answered.
     pub ticks: u64,
@@ -636,5 +636,9 @@ impl Link for SerialLink {
         self.hello = hello;
         self.snapshot = Some(blob.to_vec());
         Ok(())
+    }
+
+    fn serial_stats(&self) -> Option<SerialStats> {
+        Some(self.stats)
     }
 }

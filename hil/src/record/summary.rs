@@ -61,6 +61,15 @@ pub struct Summary {
     pub scenario: String,
     /// Scenario seed.
     pub seed: u64,
+    /// Who drove the robot: `organism`, or an observer-side comparator.
+    #[serde(default)]
+    pub controller: String,
+    /// Where the firmware ran: `native`, `board-emu`, `qemu`, `serial:PORT@BAUD`.
+    #[serde(default)]
+    pub backend: String,
+    /// How the serial line fared; `None` for a backend without one.
+    #[serde(default)]
+    pub serial: Option<crate::link::serial::SerialStats>,
     /// Ticks observed.
     pub ticks: u64,
     /// Simulated time covered, seconds.
@@ -502,6 +511,9 @@ impl SummaryBuilder {
         Summary {
             scenario: self.scenario,
             seed: self.seed,
+            controller: String::new(),
+            backend: String::new(),
+            serial: None,
             ticks: self.ticks,
             sim_s,
             wall_s,

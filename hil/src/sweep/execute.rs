@@ -229,6 +229,7 @@ fn run_with_probe(
             outputs: Outputs::SummaryOnly,
             life: history.is_some().then(|| life.clone()),
             progress: Progress::Shared(bar.clone()),
+            backend: "native".into(),
         },
     )?;
     let probe = match history {
@@ -295,6 +296,7 @@ fn probe(
             outputs: Outputs::All,
             life: Some(probe_life),
             progress: Progress::Shared(bar.clone()),
+            backend: "native".into(),
         },
     )?;
     let recording =
