@@ -8,7 +8,7 @@
 //! seeds = { first = 1, count = 4 }      # or a list: seeds = [1, 2, 3]
 //! duration_s = 86400
 //! rescue = { kind = "caretaker", after_s = 600 }
-//! conditions = ["full", "no-noise", { name = "dim-lure", set = { "world.dock.lures.led_cd" = 2.0 } }]
+//! conditions = ["full", "no-noise", { name = "dim-lure", set = { "world.dock.lures.led_intensity_cd" = 2.0 } }]
 //!
 //! [sweep.set]                           # applied to every run
 //! "run.physics_hz" = 120
