@@ -21,6 +21,7 @@
 
 pub mod body_adapter;
 pub mod cli;
+pub mod comparator;
 pub mod error;
 pub mod exit;
 pub mod expectation;
