@@ -2,7 +2,8 @@
 //! ([`emergent_twin::world::scripted`]): the same harness, failing the test
 //! on an error instead of returning it.
 
-#![allow(dead_code)]
+// Each test binary uses its own subset of these.
+#![allow(dead_code, unused_imports)]
 
 use core::ops::ControlFlow;
 
