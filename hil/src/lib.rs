@@ -14,6 +14,8 @@
 //!   `junit.xml`; [`replay`];
 //! - [`sweep`]: `rig sweep` and `rig merge`, experiments over seeds,
 //!   conditions and designs;
+//! - [`envelope`]: `rig dock-envelope`, the capture envelope of a dock
+//!   design under a scripted straight driver;
 //! - [`cli`]: the `rig` command.
 //!
 //! What it must not do: let anything but sensor frames reach the firmware.
@@ -22,6 +24,7 @@
 pub mod body_adapter;
 pub mod cli;
 pub mod comparator;
+pub mod envelope;
 pub mod error;
 pub mod exit;
 pub mod expectation;

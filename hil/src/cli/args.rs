@@ -101,6 +101,8 @@ pub enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Map a dock design's capture envelope: straight approaches over offset × heading × speed.
+    DockEnvelope(crate::envelope::DockEnvelopeArgs),
     /// Life-state files.
     Life {
         /// What to do with it.

@@ -96,6 +96,7 @@ fn dispatch(command: Command) -> Result<u8, RigError> {
             image,
         } => Ok(flash::flash(chip, port, probe, image)),
         Command::BoardInfo { port } => Ok(flash::board_info(port)),
+        Command::DockEnvelope(args) => Ok(crate::envelope::main(&args)),
         Command::Life {
             command: LifeCommand::Inspect { path },
         } => inspect(&path),

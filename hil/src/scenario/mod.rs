@@ -45,7 +45,7 @@
 //! read only signals of its body); `Scenario::parse(&s.source, ..) == s`.
 
 pub mod body;
-mod document;
+pub(crate) mod document;
 pub mod error;
 pub mod organism;
 pub mod perturbation;

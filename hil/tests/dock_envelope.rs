@@ -1,0 +1,213 @@
+//! `rig dock-envelope`: capture envelopes measured in the twin, and the
+//! command's outputs and refusals.
+
+use std::path::{Path, PathBuf};
+
+use emergent_hil::cli::main_with;
+use emergent_hil::envelope::{self, Axis, DockDesign, Envelope, Outcome};
+use emergent_hil::exit;
+use indicatif::ProgressBar;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn shipped(name: &str) -> DockDesign {
+    match envelope::load(&root().join("docks").join(name)) {
+        Ok(d) => d,
+        Err(e) => panic!("{name}: {e}"),
+    }
+}
+
+/// A grid small enough for the dev profile: 5 offsets across both mouths'
+/// edges × 3 headings at one speed.
+fn small_grid(mut d: DockDesign) -> DockDesign {
+    d.grid.offset_m = Axis {
+        from: -0.2,
+        to: 0.2,
+        count: 5,
+    };
+    d.grid.yaw_deg = Axis {
+        from: -30.0,
+        to: 30.0,
+        count: 3,
+    };
+    d.grid.speeds_m_s = vec![0.2];
+    d
+}
+
+fn measure(designs: &[&DockDesign], jobs: usize) -> Vec<Envelope> {
+    match envelope::measure(designs, jobs, &ProgressBar::hidden()) {
+        Ok(e) => e,
+        Err(e) => panic!("measure: {e}"),
+    }
+}
+
+fn rig(args: &[&str]) -> u8 {
+    main_with(
+        std::iter::once("rig")
+            .chain(args.iter().copied())
+            .map(Into::into),
+    )
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("emergent-envelope-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    if let Err(e) = std::fs::create_dir_all(&dir) {
+        panic!("{}: {e}", dir.display());
+    }
+    dir
+}
+
+#[test]
+fn a_narrower_mouth_gives_a_smaller_capture_area() {
+    // Law: a funnel turns a straight approach into the pocket only if the
+    // body meets a funnel wall, not the dock's front face: narrowing the
+    // mouth (same throat and wall angle) shortens the walls and loses the
+    // wide approaches, while the ones it keeps still dock.
+    let wide = small_grid(shipped("default.toml"));
+    let narrow = small_grid(shipped("narrow-mouth.toml"));
+    assert!(narrow.dock.mouth_width_m < wide.dock.mouth_width_m);
+    let measured = measure(&[&wide, &narrow], 2);
+    let (w, n) = (&measured[0], &measured[1]);
+    let (fw, fn_) = (w.capture_fraction(None), n.capture_fraction(None));
+    assert!(
+        fn_ < fw,
+        "narrow {fn_:.3} not below default {fw:.3}:\n{}",
+        envelope::output::runs_csv(&measured)
+    );
+    assert!(fn_ > 0.0, "the narrow dock captures nothing");
+    // Head-on through the centre docks in both.
+    for e in &measured {
+        let centre = e
+            .results
+            .iter()
+            .find(|r| r.approach.offset_m == 0.0 && r.approach.yaw_deg == 0.0);
+        assert_eq!(
+            centre.map(|r| r.outcome),
+            Some(Outcome::Captured),
+            "{}",
+            e.design.name
+        );
+    }
+}
+
+#[test]
+fn results_do_not_depend_on_the_job_count() {
+    let mut d = small_grid(shipped("default.toml"));
+    d.grid.yaw_deg = Axis {
+        from: 20.0,
+        to: 20.0,
+        count: 1,
+    };
+    let one = measure(&[&d], 1);
+    let three = measure(&[&d], 3);
+    assert_eq!(one, three);
+}
+
+const TINY_GRID: &str = "[grid]\n\
+offset_m = { from = -0.1, to = 0.1, count = 2 }\n\
+yaw_deg = { from = 0, to = 0, count = 1 }\n\
+speeds_m_s = [0.2, 0.3]\n\
+[success]\ntime_limit_s = 6\n";
+
+#[test]
+fn the_command_writes_heat_maps_csvs_and_both_fractions() {
+    let dir = temp_dir("outputs");
+    let a = dir.join("a.toml");
+    let b = dir.join("b.toml");
+    let out = dir.join("out");
+    let written = std::fs::write(&a, TINY_GRID)
+        .and_then(|()| std::fs::write(&b, format!("[dock]\nmouth_width_m = 0.3\n{TINY_GRID}")));
+    if let Err(e) = written {
+        panic!("{e}");
+    }
+    let code = rig(&[
+        "dock-envelope",
+        &a.display().to_string(),
+        "--compare",
+        &b.display().to_string(),
+        "--out",
+        &out.display().to_string(),
+        "--jobs",
+        "2",
+        "--quiet",
+    ]);
+    assert_eq!(code, exit::SUCCESS);
+    let read = |name: &str| match std::fs::read_to_string(out.join(name)) {
+        Ok(t) => t,
+        Err(e) => panic!("{name}: {e}"),
+    };
+    for svg in [
+        "a-0.2m_s.svg",
+        "a-0.3m_s.svg",
+        "b-0.2m_s.svg",
+        "b-0.3m_s.svg",
+        "compare.svg",
+    ] {
+        let text = read(svg);
+        assert!(
+            text.contains("<svg") && text.trim_end().ends_with("</svg>"),
+            "{svg}"
+        );
+    }
+    // A header and 2 designs × 2 speeds × 2 offsets.
+    assert_eq!(read("runs.csv").lines().count(), 1 + 8);
+    let capture = read("capture.csv");
+    for row in [
+        "a,all,4,",
+        "b,all,4,",
+        "difference,all,4,",
+        "difference,0.2,2,",
+    ] {
+        assert!(capture.contains(row), "no `{row}` in\n{capture}");
+    }
+}
+
+#[test]
+fn a_bad_design_is_bad_input_and_a_missing_one_too() {
+    let dir = temp_dir("bad");
+    let bad = dir.join("bad.toml");
+    if let Err(e) = std::fs::write(&bad, "[dock]\nmouth_width = 0.3\n") {
+        panic!("{e}");
+    }
+    let out = dir.join("out").display().to_string();
+    assert_eq!(
+        rig(&[
+            "dock-envelope",
+            &bad.display().to_string(),
+            "--out",
+            &out,
+            "--quiet"
+        ]),
+        exit::BAD_INPUT
+    );
+    let missing = dir.join("missing.toml").display().to_string();
+    assert_eq!(
+        rig(&["dock-envelope", &missing, "--out", &out, "--quiet"]),
+        exit::BAD_INPUT
+    );
+    assert!(
+        !dir.join("out").exists(),
+        "nothing is written for a refused design"
+    );
+}
+
+#[test]
+fn a_comparison_of_two_designs_of_one_name_is_refused() {
+    let d = root().join("docks/default.toml").display().to_string();
+    let out = temp_dir("same").join("out").display().to_string();
+    assert_eq!(
+        rig(&[
+            "dock-envelope",
+            &d,
+            "--compare",
+            &d,
+            "--out",
+            &out,
+            "--quiet"
+        ]),
+        exit::BAD_INPUT
+    );
+}
