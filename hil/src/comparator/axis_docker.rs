@@ -6,11 +6,18 @@
 //! strength: straight runs, kept while the smoothed RSSI rises, a tumble
 //! when it falls (the reference body has no beam receiver, and its
 //! photodiodes see the window and the lamp far more than the dock's LED).
-//! Close to the beacon it stops avoiding walls, since the funnel's walls
-//! are what guide it, drives slowly, and answers a bump by pushing gently
-//! until the station has detected it. While charge current flows (battery
-//! current negative: discharge is positive) it holds still; once the
-//! current stops with the battery at [`FULL_MV`] it backs out and wanders.
+//! While seeking it avoids only what it bumps into, since the funnel's
+//! walls are what guide it; close to the beacon it answers a bump by
+//! pushing on with a wiggle until the station has detected it, backs off
+//! and tries from another side after repeated contacts without charge,
+//! and drives away to seek anew when it has lingered near the beacon
+//! without charging (the shadowing field has strong pockets beside and
+//! behind the dock). While charge current flows (battery current
+//! negative: discharge is positive) it holds still; once the current stops
+//! with the battery at [`FULL_MV`] it backs out and wanders.
+//!
+//! The name follows the robot-vacuum docks it stands for; with no beam
+//! receiver on the body it has no axis to follow but the funnel's.
 
 use emergent_firmware::frame::SensorFrame;
 use emergent_firmware::schema::BodySchema;
@@ -27,7 +34,7 @@ pub const SEEK_MV: f32 = 3700.0;
 pub const FULL_MV: f32 = 4100.0;
 /// Battery current below which charge flows, milliamperes.
 const CHARGING_MA: i16 = -30;
-/// Smoothed RSSI above which the dock is close (about 0.4 m in front).
+/// Smoothed RSSI above which the dock is close (about half a metre).
 const NEAR_DBM: f32 = -32.0;
 /// Rise of the smoothed RSSI over a run that keeps the heading, dB.
 const IMPROVE_DB: f32 = 0.3;
@@ -42,26 +49,42 @@ const CLEAR_SIDE_MM: i16 = 200;
 const WANDER_SPEED: f32 = 0.6;
 const SEEK_SPEED: f32 = 0.6;
 const NEAR_SPEED: f32 = 0.55;
-const SETTLE_SPEED: f32 = 0.35;
+const SETTLE_SPEED: f32 = 0.6;
+/// Steering swing while settling: a wiggle lets the funnel's walls turn
+/// the chassis onto the dock's axis.
+const WIGGLE: f32 = 0.25;
+/// Ticks per half period of the wiggle.
+const WIGGLE_TICKS: u32 = 8;
 
 /// Run lengths, ticks: wandering runs are long, seeking runs short enough
 /// to correct often and long enough for the RSSI to change.
 const WANDER_RUN_TICKS: (u32, u32) = (40, 160);
 const SEEK_RUN_TICKS: u32 = 30;
 const NEAR_RUN_TICKS: u32 = 20;
-/// Turn lengths, ticks: away from an obstacle, after a bump, a tumble
-/// (roughly a quarter to a half turn), and a correction near the dock.
+/// Turn lengths, ticks (about 3° a tick): away from an obstacle, after a
+/// bump, a tumble (40° to 90°), and a correction near the dock.
 const AVOID_TURN_TICKS: (u32, u32) = (8, 25);
 const BUMP_TURN_TICKS: (u32, u32) = (10, 35);
 const TUMBLE_TURN_TICKS: (u32, u32) = (12, 30);
 const NEAR_TURN_TICKS: (u32, u32) = (3, 10);
+/// After contacts near the dock that did not charge (the funnel's outer
+/// wall, the gap behind the dock; one alone may be the funnel's tip):
+/// back off about 10 cm and turn 60° to 150°, so the next try comes from
+/// another side.
+const RETRY_AFTER_SETTLES: u32 = 3;
+const RETRY_REVERSE_TICKS: u32 = 40;
+const RETRY_TURN_TICKS: (u32, u32) = (20, 50);
+/// Seeking near the dock this long without charging means it is stuck in
+/// a pocket of strong signal: it drives off (about a metre) and seeks anew.
+const STUCK_TICKS: u32 = 30 * 20;
+const ESCAPE_TICKS: u32 = 100;
 /// How long it pushes at a contact near the dock for the station to
 /// detect it (debounce and soft start take 0.7 s).
-const SETTLE_TICKS: u32 = 30;
+const SETTLE_TICKS: u32 = 48;
 /// How long charge current must be absent before it decides: full, or
 /// contact lost.
 const DOCK_IDLE_TICKS: u32 = 40;
-/// How far it backs out of the dock when full: about 15 cm.
+/// How far it backs out of the dock when full: about 10 cm.
 const LEAVE_TICKS: u32 = 40;
 
 #[derive(Clone, Copy, Debug)]
@@ -84,6 +107,8 @@ enum Mode {
     Settling(Timed),
     /// Charge current flows, or did until `idle_ticks` ago.
     Docked { idle_ticks: u32 },
+    /// Out of a pocket of strong signal: a turn, then a run away.
+    Escaping(Timed, Timed),
 }
 
 /// The scripted docker.
@@ -96,6 +121,10 @@ pub struct AxisDocker {
     rssi_dbm: Option<f32>,
     /// Smoothed RSSI when the current run began.
     run_start_dbm: f32,
+    /// Ticks seeking near the dock since it last charged.
+    near_ticks: u32,
+    /// Contacts near the dock in a row that brought no charge.
+    failed_settles: u32,
 }
 
 /// Folds `reading` into the smoothed value `state`.
@@ -111,6 +140,9 @@ impl AxisDocker {
     fn after(&mut self, motion: Motion, dbm: f32, rng: &mut Rng) -> Timed {
         let near = self.seeking && dbm > NEAR_DBM;
         match motion {
+            Motion::Reverse if near && self.failed_settles >= RETRY_AFTER_SETTLES => {
+                random_turn(rng, RETRY_TURN_TICKS.0, RETRY_TURN_TICKS.1)
+            }
             Motion::Reverse if near => random_turn(rng, NEAR_TURN_TICKS.0, NEAR_TURN_TICKS.1),
             Motion::Reverse => random_turn(rng, BUMP_TURN_TICKS.0, BUMP_TURN_TICKS.1),
             Motion::Run(_) if !self.seeking => random_turn(rng, 5, 40),
@@ -156,6 +188,8 @@ impl Script for AxisDocker {
             battery_mv: None,
             rssi_dbm: None,
             run_start_dbm: 0.0,
+            near_ticks: 0,
+            failed_settles: 0,
         })
     }
 
@@ -172,6 +206,19 @@ impl Script for AxisDocker {
             self.mode = Mode::Docked { idle_ticks: 0 };
         }
         let near = self.seeking && dbm > NEAR_DBM;
+        if charging || !near {
+            self.near_ticks = 0;
+            self.failed_settles = 0;
+        } else {
+            self.near_ticks += 1;
+        }
+        if self.near_ticks > STUCK_TICKS {
+            self.near_ticks = 0;
+            self.run_start_dbm = dbm;
+            let away = Timed::new(Motion::Run(SEEK_SPEED), ESCAPE_TICKS);
+            let turn = random_turn(rng, RETRY_TURN_TICKS.0, RETRY_TURN_TICKS.1);
+            self.mode = Mode::Escaping(turn, away);
+        }
         loop {
             match &mut self.mode {
                 Mode::Docked { idle_ticks } => {
@@ -187,20 +234,37 @@ impl Script for AxisDocker {
                         Mode::Settling(Timed::new(Motion::Run(SETTLE_SPEED), SETTLE_TICKS))
                     };
                 }
-                Mode::Settling(t) => match t.next() {
+                Mode::Escaping(turn, away) => match turn.next() {
                     Some(wheels) => return wheels,
+                    None => self.mode = Mode::Moving(*away),
+                },
+                Mode::Settling(t) => match t.next() {
+                    Some(wheels) => {
+                        let swing = if (t.ticks_left / WIGGLE_TICKS).is_multiple_of(2) {
+                            WIGGLE
+                        } else {
+                            -WIGGLE
+                        };
+                        return Wheels {
+                            left: wheels.left + swing,
+                            right: wheels.right - swing,
+                        };
+                    }
                     None => {
-                        self.mode = Mode::Moving(Timed::new(Motion::Reverse, REVERSE_TICKS));
+                        self.failed_settles += 1;
+                        let back = if self.failed_settles >= RETRY_AFTER_SETTLES {
+                            RETRY_REVERSE_TICKS
+                        } else {
+                            REVERSE_TICKS
+                        };
+                        self.mode = Mode::Moving(Timed::new(Motion::Reverse, back));
                     }
                 },
                 Mode::Moving(t) => {
                     if let Motion::Run(_) = t.motion {
                         if count(ch.bump) > 0 {
                             self.mode = if near {
-                                Mode::Settling(Timed::new(
-                                    Motion::Run(SETTLE_SPEED),
-                                    SETTLE_TICKS,
-                                ))
+                                Mode::Settling(Timed::new(Motion::Run(SETTLE_SPEED), SETTLE_TICKS))
                             } else {
                                 Mode::Moving(Timed::new(Motion::Reverse, REVERSE_TICKS))
                             };
@@ -208,8 +272,7 @@ impl Script for AxisDocker {
                         }
                         let (fl, fr) = (count(ch.range_fl), count(ch.range_fr));
                         if !self.seeking
-                            && (count(ch.range_f) < CLEAR_FRONT_MM
-                                || fl.min(fr) < CLEAR_SIDE_MM)
+                            && (count(ch.range_f) < CLEAR_FRONT_MM || fl.min(fr) < CLEAR_SIDE_MM)
                         {
                             let left = fr < fl;
                             let ticks = ticks_between(rng, AVOID_TURN_TICKS.0, AVOID_TURN_TICKS.1);

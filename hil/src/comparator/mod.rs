@@ -65,12 +65,8 @@ impl Controller {
 pub fn comparator_link(controller: Controller, seed: u64) -> Option<Box<dyn Link>> {
     match controller {
         Controller::Organism => None,
-        Controller::AxisDocker => Some(Box::new(ScriptLink::<axis_docker::AxisDocker>::new(
-            seed,
-        ))),
-        Controller::RandomWalk => Some(Box::new(ScriptLink::<random_walk::RandomWalk>::new(
-            seed,
-        ))),
+        Controller::AxisDocker => Some(Box::new(ScriptLink::<axis_docker::AxisDocker>::new(seed))),
+        Controller::RandomWalk => Some(Box::new(ScriptLink::<random_walk::RandomWalk>::new(seed))),
     }
 }
 
@@ -113,10 +109,7 @@ impl Wheels {
     /// A turn in place at `speed`, counter-clockwise (left) or clockwise.
     const fn spin(speed: f32, left: bool) -> Self {
         let s = if left { speed } else { -speed };
-        Self {
-            left: -s,
-            right: s,
-        }
+        Self { left: -s, right: s }
     }
 }
 
@@ -124,7 +117,7 @@ impl Wheels {
 const TURN_SPEED: f32 = 0.45;
 /// Wheel speed while backing off a contact.
 const REVERSE_SPEED: f32 = 0.4;
-/// How long a contact is backed off from: about 6 cm.
+/// How long a contact is backed off from: about 4 cm.
 const REVERSE_TICKS: u32 = 15;
 
 /// An open-loop motion, the comparators' building block.
@@ -237,8 +230,9 @@ impl Drive {
 
     /// Outputs at rest, as after a boot.
     fn reset(&mut self) {
-        for i in 0..self.active {
-            self.last[i] = 0i16.clamp(self.span[i].0, self.span[i].1.max(self.span[i].0));
+        let n = self.active;
+        for (last, &(lo, hi)) in self.last[..n].iter_mut().zip(&self.span[..n]) {
+            *last = 0i16.clamp(lo, hi.max(lo));
         }
     }
 
@@ -247,17 +241,20 @@ impl Drive {
         for (&m, fraction) in self.motors.iter().zip([wheels.left, wheels.right]) {
             let (lo, hi) = self.span[m];
             let f = fraction.clamp(-1.0, 1.0);
-            let reach = if f >= 0.0 { f32::from(hi) } else { -f32::from(lo) };
+            let reach = if f >= 0.0 {
+                f32::from(hi)
+            } else {
+                -f32::from(lo)
+            };
             target[m] = (f * reach).round() as i16;
         }
-        for i in 0..self.active {
-            let (lo, hi) = self.span[i];
-            let step = self.rate_limit[i];
-            let limited = target[i].clamp(
-                self.last[i].saturating_sub(step),
-                self.last[i].saturating_add(step),
-            );
-            self.last[i] = limited.clamp(lo, hi.max(lo));
+        let n = self.active;
+        let limits = self.span[..n].iter().zip(&self.rate_limit[..n]);
+        for ((last, &want), (&(lo, hi), &step)) in
+            self.last[..n].iter_mut().zip(&target[..n]).zip(limits)
+        {
+            let limited = want.clamp(last.saturating_sub(step), last.saturating_add(step));
+            *last = limited.clamp(lo, hi.max(lo));
         }
         ActionFrame {
             counts: self.last,

@@ -5,7 +5,9 @@
 use emergent_firmware::frame::SensorFrame;
 use emergent_firmware::schema::BodySchema;
 
-use super::{Motion, REVERSE_TICKS, Rng, Script, Timed, Wheels, random_turn, sensor, ticks_between};
+use super::{
+    Motion, REVERSE_TICKS, Rng, Script, Timed, Wheels, random_turn, sensor, ticks_between,
+};
 use crate::body_adapter::{ACTUATORS, SENSORS};
 use crate::link::LinkError;
 
