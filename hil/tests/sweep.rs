@@ -85,7 +85,12 @@ fn three_shards_merge_to_exactly_the_unsharded_table() {
     assert_eq!(full.condition, "full");
     assert_eq!(full.runs, 2);
     assert!(full.failures.is_empty());
-    for figure in ["survival", "coverage", "visit_entropy", "history_divergence"] {
+    for figure in [
+        "survival",
+        "coverage",
+        "visit_entropy",
+        "history_divergence",
+    ] {
         assert!(full.figures.contains_key(figure), "{figure}: {full:?}");
     }
     // The organism reports its physiology; the comparator has none.
@@ -121,7 +126,10 @@ fn a_resumed_sweep_skips_finished_runs_and_an_invalid_run_is_a_failed_row() {
     assert_eq!(rows_before.len(), 6);
 
     let again = sweep::sweep(&file, &options(&out, 2, shard)).expect("resume");
-    assert_eq!((again.skipped, again.finished, again.failed.len()), (6, 0, 0));
+    assert_eq!(
+        (again.skipped, again.finished, again.failed.len()),
+        (6, 0, 0)
+    );
     assert_eq!(Row::read_all(&out).expect("rows"), rows_before);
 
     // A lost row is the one run done again.

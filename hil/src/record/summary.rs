@@ -299,7 +299,11 @@ impl Welford {
 
     /// Population variance; 0 below two samples.
     fn variance(&self) -> f64 {
-        if self.n < 2 { 0.0 } else { self.m2 / self.n as f64 }
+        if self.n < 2 {
+            0.0
+        } else {
+            self.m2 / self.n as f64
+        }
     }
 }
 
@@ -327,7 +331,8 @@ impl VisitGrid {
         let index = |v: f64, half: f64, n: usize| {
             (((v + half) / COVERAGE_CELL_M).floor().max(0.0) as usize).min(n - 1)
         };
-        let cell = index(y, self.half_m.1, rows) * self.columns + index(x, self.half_m.0, self.columns);
+        let cell =
+            index(y, self.half_m.1, rows) * self.columns + index(x, self.half_m.0, self.columns);
         if let Some(t) = self.ticks.get_mut(cell) {
             *t += 1;
         }
@@ -500,9 +505,8 @@ impl SummaryBuilder {
         let days = (sim_s / DAY_S).ceil().max(1.0) as usize;
         let mut rescues_by_day = self.rescues_by_day;
         rescues_by_day.resize(days.max(rescues_by_day.len()), 0);
-        let physiology_variance = (self.physiology[0].n > 1).then(|| {
-            self.physiology.iter().map(Welford::variance).sum::<f64>() / 7.0
-        });
+        let physiology_variance = (self.physiology[0].n > 1)
+            .then(|| self.physiology.iter().map(Welford::variance).sum::<f64>() / 7.0);
         let real_time_factor = if wall_s > 0.0 {
             finite(sim_s / wall_s)
         } else {

@@ -101,7 +101,10 @@ pub fn built_in(name: &str) -> Option<Condition> {
 
 /// What a built-in condition is for, or `None` for a user's own.
 pub fn describe(name: &str) -> Option<&'static str> {
-    TABLE.iter().find(|(n, _, _)| *n == name).map(|(_, _, d)| *d)
+    TABLE
+        .iter()
+        .find(|(n, _, _)| *n == name)
+        .map(|(_, _, d)| *d)
 }
 
 /// Whether the condition's runs are driven by an observer-side comparator

@@ -66,7 +66,10 @@ pub fn sweep(sweep: &SweepFile, options: &SweepOptions) -> Result<SweepOutcome, 
         source,
     })?;
     let runs = plan::plan(sweep, &base)?;
-    let mine: Vec<&PlannedRun> = runs.iter().filter(|r| options.shard.takes(r.index)).collect();
+    let mine: Vec<&PlannedRun> = runs
+        .iter()
+        .filter(|r| options.shard.takes(r.index))
+        .collect();
     let mut skipped = 0;
     let mut jobs = Vec::new();
     for run in &mine {
@@ -299,14 +302,19 @@ fn probe(
             backend: "native".into(),
         },
     )?;
-    let recording =
-        read_recording(&dir.join("telemetry.mcap")).map_err(RigError::BadRecording)?;
-    let config = probe.config::<{ crate::body_adapter::SENSORS }, { crate::body_adapter::ACTUATORS }>()?;
+    let recording = read_recording(&dir.join("telemetry.mcap")).map_err(RigError::BadRecording)?;
+    let config =
+        probe.config::<{ crate::body_adapter::SENSORS }, { crate::body_adapter::ACTUATORS }>()?;
     let spans: Vec<(f32, f32)> = config
         .schema
         .actuators
         .iter()
-        .map(|a| (f32::from(a.min), (f32::from(a.max) - f32::from(a.min)).max(1.0)))
+        .map(|a| {
+            (
+                f32::from(a.min),
+                (f32::from(a.max) - f32::from(a.min)).max(1.0),
+            )
+        })
         .collect();
     let per_second = probe.run.tick_hz as usize;
     let mut signature = Vec::new();
@@ -314,7 +322,11 @@ fn probe(
         for (k, (min, span)) in spans.iter().enumerate() {
             let values: Vec<f32> = second
                 .iter()
-                .map(|f| f.actions.get(k).map_or(0.0, |v| (f32::from(*v) - min) / span))
+                .map(|f| {
+                    f.actions
+                        .get(k)
+                        .map_or(0.0, |v| (f32::from(*v) - min) / span)
+                })
                 .collect();
             signature.push(values.iter().sum::<f32>() / values.len().max(1) as f32);
         }

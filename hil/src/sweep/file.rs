@@ -365,8 +365,8 @@ mod tests {
 
     #[test]
     fn a_minimal_sweep_has_the_full_condition_and_resolves_the_scenario_path() {
-        let s = parse("[sweep]\nscenario = \"../scenarios/a.toml\"\nseeds = [3, 4]\n")
-            .expect("valid");
+        let s =
+            parse("[sweep]\nscenario = \"../scenarios/a.toml\"\nseeds = [3, 4]\n").expect("valid");
         assert_eq!(s.name, "test");
         assert_eq!(s.scenario, Path::new("sweeps/../scenarios/a.toml"));
         assert_eq!(s.seeds, [3, 4]);

@@ -180,10 +180,16 @@ fn group(rows: &[&Row]) -> Group {
         Estimate::of(&finished.iter().filter_map(|s| f(s)).collect::<Vec<_>>())
     };
     let days = |s: &crate::record::Summary| (s.sim_s / DAY_S).max(f64::MIN_POSITIVE);
-    let survivors = finished.iter().filter(|s| s.first_brownout_s.is_none()).count();
+    let survivors = finished
+        .iter()
+        .filter(|s| s.first_brownout_s.is_none())
+        .count();
     put("survival", Estimate::proportion(survivors, finished.len()));
     put("alive_h", each(&|s| Some(s.alive_s / 3600.0)));
-    put("rescues_per_day", each(&|s| Some(f64::from(s.rescues) / days(s))));
+    put(
+        "rescues_per_day",
+        each(&|s| Some(f64::from(s.rescues) / days(s))),
+    );
     put(
         "dock_episodes_per_day",
         each(&|s| Some(f64::from(s.dock_contacts) / days(s))),
@@ -204,7 +210,11 @@ fn group(rows: &[&Row]) -> Group {
         .collect();
     put("history_divergence", Estimate::of(&divergences(&probes)));
 
-    let max_days = finished.iter().map(|s| s.rescues_by_day.len()).max().unwrap_or(0);
+    let max_days = finished
+        .iter()
+        .map(|s| s.rescues_by_day.len())
+        .max()
+        .unwrap_or(0);
     let rescues_by_day = (0..max_days)
         .filter_map(|d| {
             let per_seed: Vec<f64> = finished
@@ -243,6 +253,9 @@ fn group(rows: &[&Row]) -> Group {
     }
 }
 
+/// A condition and its axis values: what makes rows one group.
+type GroupKey = (String, Vec<(String, String)>);
+
 /// The table of `rows`.
 pub fn table(mut rows: Vec<Row>) -> Table {
     let read = rows.len();
@@ -250,8 +263,8 @@ pub fn table(mut rows: Vec<Row>) -> Table {
     let before = rows.len();
     rows.dedup_by(|b, a| a.id == b.id);
     let duplicates = before - rows.len();
-    let mut order: Vec<(String, Vec<(String, String)>)> = Vec::new();
-    let mut members: BTreeMap<(String, Vec<(String, String)>), Vec<&Row>> = BTreeMap::new();
+    let mut order: Vec<GroupKey> = Vec::new();
+    let mut members: BTreeMap<GroupKey, Vec<&Row>> = BTreeMap::new();
     for r in &rows {
         let key = (r.condition.clone(), r.axes.clone());
         if !members.contains_key(&key) {
@@ -334,9 +347,18 @@ fn csv(table: &Table) -> String {
     header.extend(axis_keys.iter().cloned());
     header.extend(["runs".into(), "failed".into()]);
     for (key, _) in FIGURES {
-        header.extend([format!("{key}_mean"), format!("{key}_low"), format!("{key}_high")]);
+        header.extend([
+            format!("{key}_mean"),
+            format!("{key}_low"),
+            format!("{key}_high"),
+        ]);
     }
-    let mut out = header.iter().map(|h| quote(h)).collect::<Vec<_>>().join(",") + "\n";
+    let mut out = header
+        .iter()
+        .map(|h| quote(h))
+        .collect::<Vec<_>>()
+        .join(",")
+        + "\n";
     for g in &table.groups {
         let mut cells = vec![g.condition.clone()];
         cells.extend(g.axes.iter().map(|(_, v)| v.clone()));
@@ -431,7 +453,9 @@ fn curves_svg(
 }
 
 fn html(table: &Table) -> String {
-    let mut out = String::from("<!DOCTYPE html>\n<html>\n<head>\n<meta charset=\"utf-8\">\n<title>sweep table</title>\n");
+    let mut out = String::from(
+        "<!DOCTYPE html>\n<html>\n<head>\n<meta charset=\"utf-8\">\n<title>sweep table</title>\n",
+    );
     out.push_str(STYLE);
     out.push_str("</head>\n<body>\n<h1>Sweep table</h1>\n");
     let _ = writeln!(
@@ -445,7 +469,10 @@ fn html(table: &Table) -> String {
     }
     out.push_str("</tr>\n");
     for g in &table.groups {
-        let about = g.about.as_deref().map(|a| format!("<br><span class=\"note\">{}</span>", escape(a)));
+        let about = g
+            .about
+            .as_deref()
+            .map(|a| format!("<br><span class=\"note\">{}</span>", escape(a)));
         let _ = write!(
             out,
             "<tr><td>{}{}</td><td>{} ({})</td>",
@@ -465,7 +492,10 @@ fn html(table: &Table) -> String {
         .iter()
         .map(|g| {
             let points = g.rescues_by_day.iter().enumerate();
-            (label(g), points.map(|(d, e)| (d as f64 + 1.0, e.mean)).collect())
+            (
+                label(g),
+                points.map(|(d, e)| (d as f64 + 1.0, e.mean)).collect(),
+            )
         })
         .collect();
     let survival: Vec<_> = table
@@ -477,8 +507,18 @@ fn html(table: &Table) -> String {
         })
         .collect();
     for chart in [
-        curves_svg("Learning curves: rescues per simulated day", "day", "rescues (mean over seeds)", &learning),
-        curves_svg("Survival: fraction of seeds without a brownout yet", "simulated hours", "fraction", &survival),
+        curves_svg(
+            "Learning curves: rescues per simulated day",
+            "day",
+            "rescues (mean over seeds)",
+            &learning,
+        ),
+        curves_svg(
+            "Survival: fraction of seeds without a brownout yet",
+            "simulated hours",
+            "fraction",
+            &survival,
+        ),
     ] {
         match chart {
             Ok(svg) => out.push_str(&svg),
@@ -491,7 +531,12 @@ fn html(table: &Table) -> String {
     if !failures.is_empty() {
         out.push_str("<h2>Failed runs</h2>\n<table>\n");
         for (id, error) in failures {
-            let _ = writeln!(out, "<tr><td>{}</td><td>{}</td></tr>", escape(id), escape(error));
+            let _ = writeln!(
+                out,
+                "<tr><td>{}</td><td>{}</td></tr>",
+                escape(id),
+                escape(error)
+            );
         }
         out.push_str("</table>\n");
     }

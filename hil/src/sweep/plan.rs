@@ -63,7 +63,11 @@ impl Shard {
 
 /// Sets `value` at the dotted `key` of `table`, creating tables on the way;
 /// a table value merges into an existing table key by key.
-pub(super) fn set_path(table: &mut toml::Table, key: &str, value: &toml::Value) -> Result<(), String> {
+pub(super) fn set_path(
+    table: &mut toml::Table,
+    key: &str,
+    value: &toml::Value,
+) -> Result<(), String> {
     let mut parts = key.split('.');
     let last = parts.next_back().unwrap_or(key);
     let mut here = table;
@@ -207,8 +211,7 @@ mod tests {
         let runs = plan(&s, "[run]\ntick_hz = 20\n").expect("plans");
         assert_eq!(runs.len(), 8);
         assert_eq!(
-            runs[0].id,
-            "full,world.dock.mouth_width_m=0.3,seed=1",
+            runs[0].id, "full,world.dock.mouth_width_m=0.3,seed=1",
             "{runs:#?}"
         );
         assert_eq!(runs[7].id, "no-noise,world.dock.mouth_width_m=0.4,seed=2");
@@ -218,10 +221,7 @@ mod tests {
         assert_eq!(t["run"]["seed"].as_integer(), Some(2));
         assert_eq!(t["run"]["duration_s"].as_float(), Some(30.0));
         assert_eq!(t["world"]["dock"]["mouth_width_m"].as_float(), Some(0.4));
-        assert_eq!(
-            t["organism"]["ablations"]["no_noise"].as_bool(),
-            Some(true)
-        );
+        assert_eq!(t["organism"]["ablations"]["no_noise"].as_bool(), Some(true));
         let ids: std::collections::BTreeSet<_> = runs.iter().map(|r| &r.id).collect();
         assert_eq!(ids.len(), runs.len());
     }

@@ -13,6 +13,7 @@ use crate::record::Summary;
 
 /// One run's result.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(into = "RowFile", try_from = "RowFile")]
 pub struct Row {
     /// Position in the whole sweep's order.
     pub index: usize,
@@ -25,13 +26,11 @@ pub struct Row {
     /// Its seed.
     pub seed: u64,
     /// What happened.
-    #[serde(flatten)]
     pub outcome: Outcome,
 }
 
 /// How a run ended.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "status", rename_all = "snake_case")]
+#[derive(Clone, Debug, PartialEq)]
 pub enum Outcome {
     /// It ran to the end (its expectations may still have failed).
     Finished {
@@ -39,7 +38,6 @@ pub enum Outcome {
         summary: Box<Summary>,
         /// The history probe's actions: per second, each actuator's mean
         /// as a fraction of its range; absent without `[history]`.
-        #[serde(default)]
         probe: Option<Vec<f32>>,
     },
     /// It could not run or did not finish: an invalid scenario, a link or
@@ -48,6 +46,78 @@ pub enum Outcome {
         /// The error and its causes, one line.
         error: String,
     },
+}
+
+/// Whether a row's run finished.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum Status {
+    Finished,
+    Failed,
+}
+
+/// A row as its file holds it: flat fields, so that no number sits inside
+/// a flattened or internally tagged value (which serde reads back only
+/// without serde_json's `arbitrary_precision`).
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RowFile {
+    index: usize,
+    id: String,
+    condition: String,
+    axes: Vec<(String, String)>,
+    seed: u64,
+    status: Status,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    error: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    summary: Option<Box<Summary>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    probe: Option<Vec<f32>>,
+}
+
+impl From<Row> for RowFile {
+    fn from(r: Row) -> RowFile {
+        let (status, error, summary, probe) = match r.outcome {
+            Outcome::Finished { summary, probe } => (Status::Finished, None, Some(summary), probe),
+            Outcome::Failed { error } => (Status::Failed, Some(error), None, None),
+        };
+        RowFile {
+            index: r.index,
+            id: r.id,
+            condition: r.condition,
+            axes: r.axes,
+            seed: r.seed,
+            status,
+            error,
+            summary,
+            probe,
+        }
+    }
+}
+
+impl TryFrom<RowFile> for Row {
+    type Error = &'static str;
+
+    fn try_from(f: RowFile) -> Result<Row, Self::Error> {
+        let outcome = match (f.status, f.summary, f.error) {
+            (Status::Finished, Some(summary), None) => Outcome::Finished {
+                summary,
+                probe: f.probe,
+            },
+            (Status::Failed, None, Some(error)) => Outcome::Failed { error },
+            (Status::Finished, ..) => return Err("a finished row needs a summary and no error"),
+            (Status::Failed, ..) => return Err("a failed row needs an error and no summary"),
+        };
+        Ok(Row {
+            index: f.index,
+            id: f.id,
+            condition: f.condition,
+            axes: f.axes,
+            seed: f.seed,
+            outcome,
+        })
+    }
 }
 
 impl Row {
@@ -86,8 +156,8 @@ impl Row {
         if let Some(folder) = path.parent() {
             std::fs::create_dir_all(folder).map_err(fail)?;
         }
-        let mut text = serde_json::to_string_pretty(self)
-            .map_err(|e| fail(std::io::Error::other(e)))?;
+        let mut text =
+            serde_json::to_string_pretty(self).map_err(|e| fail(std::io::Error::other(e)))?;
         text.push('\n');
         let partial = path.with_extension("json.partial");
         std::fs::write(&partial, text).map_err(fail)?;
