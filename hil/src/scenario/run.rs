@@ -14,8 +14,8 @@
 use serde::Deserialize;
 
 use super::document::{Document, Seg};
-use crate::comparator::Controller;
 use super::error::ScenarioError;
+use crate::comparator::Controller;
 
 /// The control tick rates the firmware is built for.
 pub const TICK_HZ: core::ops::RangeInclusive<u32> = 15..=30;
