@@ -180,3 +180,27 @@ fn a_bad_sweep_file_exits_2_naming_the_key() {
     assert_eq!(code, exit::BAD_INPUT);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn every_shipped_sweep_plans_and_each_of_its_runs_is_a_valid_scenario() {
+    let folder = Path::new(env!("CARGO_MANIFEST_DIR")).join("../sweeps");
+    let mut files: Vec<_> = std::fs::read_dir(&folder)
+        .expect("sweeps/ is there")
+        .filter_map(Result::ok)
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 3, "{files:?}");
+    for path in files {
+        let file = SweepFile::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let base = std::fs::read_to_string(&file.scenario).expect("the base scenario reads");
+        let runs = sweep::plan::plan(&file, &base).expect("the sweep plans");
+        assert!(!runs.is_empty());
+        for run in &runs {
+            if let Err(e) = emergent_hil::scenario::Scenario::parse(&run.scenario_toml, &run.id) {
+                panic!("{}: run {} is invalid: {e}", path.display(), run.id);
+            }
+        }
+    }
+}

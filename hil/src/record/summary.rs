@@ -31,8 +31,11 @@ pub const CHARGING_THRESHOLD_A: f32 = 0.010;
 /// about the robot's radius, so a cell is a place it can be told to be in.
 pub const COVERAGE_CELL_M: f64 = 0.1;
 
-/// Seconds in a simulated day, for `rescues_by_day`.
+/// Seconds in a simulated day.
 pub const DAY_S: f64 = 86_400.0;
+
+/// Seconds in a simulated hour, the bins of `rescues_by_hour`.
+pub const HOUR_S: f64 = 3_600.0;
 
 /// The verdict on one scenario expectation.
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq, Eq)]
@@ -94,8 +97,9 @@ pub struct Summary {
     pub brownouts: u32,
     /// Caretaker interventions.
     pub rescues: u32,
-    /// Rescues in each simulated day of the run (the last day may be partial).
-    pub rescues_by_day: Vec<u32>,
+    /// Rescues in each simulated hour of the run (the last may be partial),
+    /// from which sweeps draw their learning curves.
+    pub rescues_by_hour: Vec<u32>,
     /// Time the electronics were powered: the organism's time alive, seconds.
     pub alive_s: f64,
     /// When the first brownout happened, seconds; `None` if it never did.
@@ -377,7 +381,7 @@ pub struct SummaryBuilder {
     collisions: u32,
     brownouts: u32,
     rescues: u32,
-    rescues_by_day: Vec<u32>,
+    rescues_by_hour: Vec<u32>,
     powered_ticks: u64,
     first_brownout_s: Option<f64>,
     distance_m: f64,
@@ -405,7 +409,7 @@ impl SummaryBuilder {
             collisions: 0,
             brownouts: 0,
             rescues: 0,
-            rescues_by_day: Vec::new(),
+            rescues_by_hour: Vec::new(),
             powered_ticks: 0,
             first_brownout_s: None,
             distance_m: 0.0,
@@ -460,11 +464,11 @@ impl SummaryBuilder {
                 EventKind::Rescue { .. } => {
                     self.rescues += 1;
                     rescued = true;
-                    let day = (r.sim_s / DAY_S).max(0.0) as usize;
-                    if self.rescues_by_day.len() <= day {
-                        self.rescues_by_day.resize(day + 1, 0);
+                    let hour = (r.sim_s / HOUR_S).max(0.0) as usize;
+                    if self.rescues_by_hour.len() <= hour {
+                        self.rescues_by_hour.resize(hour + 1, 0);
                     }
-                    self.rescues_by_day[day] += 1;
+                    self.rescues_by_hour[hour] += 1;
                 }
                 _ => {}
             }
@@ -502,9 +506,9 @@ impl SummaryBuilder {
             self.last_sim_s
         };
         let wall_s = finite(wall_s).max(0.0);
-        let days = (sim_s / DAY_S).ceil().max(1.0) as usize;
-        let mut rescues_by_day = self.rescues_by_day;
-        rescues_by_day.resize(days.max(rescues_by_day.len()), 0);
+        let hours = (sim_s / HOUR_S).ceil().max(1.0) as usize;
+        let mut rescues_by_hour = self.rescues_by_hour;
+        rescues_by_hour.resize(hours.max(rescues_by_hour.len()), 0);
         let physiology_variance = (self.physiology[0].n > 1)
             .then(|| self.physiology.iter().map(Welford::variance).sum::<f64>() / 7.0);
         let real_time_factor = if wall_s > 0.0 {
@@ -530,7 +534,7 @@ impl SummaryBuilder {
             distance_m: finite(self.distance_m),
             brownouts: self.brownouts,
             rescues: self.rescues,
-            rescues_by_day,
+            rescues_by_hour,
             alive_s: self.powered_ticks as f64 * dt_s,
             first_brownout_s: self.first_brownout_s,
             coverage: self.visits.coverage(),

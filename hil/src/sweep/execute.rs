@@ -88,15 +88,18 @@ pub fn sweep(sweep: &SweepFile, options: &SweepOptions) -> Result<SweepOutcome, 
         .map(|s| run_ticks(s, sweep.history.as_ref()))
         .sum();
     let bar = sweep_bar(options.progress, total_ticks);
-    bar.println(format!(
-        "sweep {}: {} runs in shard {}/{}, {skipped} already done, {} to do on {} jobs",
-        sweep.name,
-        mine.len(),
-        options.shard.index,
-        options.shard.count,
-        jobs.len(),
-        options.jobs.max(1)
-    ));
+    say(
+        &bar,
+        format!(
+            "sweep {}: {} runs in shard {}/{}, {skipped} already done, {} to do on {} jobs",
+            sweep.name,
+            mine.len(),
+            options.shard.index,
+            options.shard.count,
+            jobs.len(),
+            options.jobs.max(1)
+        ),
+    );
 
     let next = AtomicUsize::new(0);
     let failed = Mutex::new(Vec::new());
@@ -116,7 +119,7 @@ pub fn sweep(sweep: &SweepFile, options: &SweepOptions) -> Result<SweepOutcome, 
                         },
                     };
                     if let Outcome::Failed { error } = &outcome {
-                        bar.println(format!("failed {}: {error}", job.run.id));
+                        say(&bar, format!("failed {}: {error}", job.run.id));
                         if let Ok(mut f) = failed.lock() {
                             f.push(job.run.id.clone());
                         }
@@ -150,6 +153,16 @@ pub fn sweep(sweep: &SweepFile, options: &SweepOptions) -> Result<SweepOutcome, 
         finished: finished.into_inner(),
         failed,
     })
+}
+
+/// A line above the bar, or on stderr when the bar is hidden (which would
+/// swallow it).
+fn say(bar: &ProgressBar, text: String) {
+    if bar.is_hidden() {
+        eprintln!("{text}");
+    } else {
+        bar.println(text);
+    }
 }
 
 /// Ticks a run takes, its probe included.

@@ -186,7 +186,7 @@ impl SweepFile {
             invalid(
                 "",
                 e.to_string().trim_end().to_owned(),
-                "see the format in `rig sweep --help` and sweeps/emergence.toml",
+                "the format is in the README (Experiments at scale) and sweeps/emergence.toml",
             )
         })?;
         let h = raw.sweep;

@@ -19,7 +19,7 @@ use super::SweepError;
 use super::conditions;
 use super::row::{Outcome, Row};
 use crate::record::report::{STYLE, colour, escape, strip_xml_decl};
-use crate::record::summary::DAY_S;
+use crate::record::summary::{DAY_S, HOUR_S};
 
 /// A mean with its 95 % confidence interval.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -117,8 +117,11 @@ pub struct Group {
     pub failures: Vec<(String, String)>,
     /// Each figure of [`FIGURES`] that has samples.
     pub figures: BTreeMap<String, Estimate>,
-    /// Rescues in simulated day d (index), over the seeds.
-    pub rescues_by_day: Vec<Estimate>,
+    /// Width of the learning curve's bins, simulated hours.
+    pub curve_bin_h: usize,
+    /// The learning curve: rescues per simulated day in each bin, over the
+    /// seeds (seeds whose life ends before a bin's end are left out of it).
+    pub rescue_curve: Vec<Estimate>,
     /// Fraction of seeds without a brownout yet, each simulated hour.
     pub survival_by_hour: Vec<f64>,
 }
@@ -185,7 +188,7 @@ fn group(rows: &[&Row]) -> Group {
         .filter(|s| s.first_brownout_s.is_none())
         .count();
     put("survival", Estimate::proportion(survivors, finished.len()));
-    put("alive_h", each(&|s| Some(s.alive_s / 3600.0)));
+    put("alive_h", each(&|s| Some(s.alive_s / HOUR_S)));
     put(
         "rescues_per_day",
         each(&|s| Some(f64::from(s.rescues) / days(s))),
@@ -210,24 +213,26 @@ fn group(rows: &[&Row]) -> Group {
         .collect();
     put("history_divergence", Estimate::of(&divergences(&probes)));
 
-    let max_days = finished
-        .iter()
-        .map(|s| s.rescues_by_day.len())
-        .max()
-        .unwrap_or(0);
-    let rescues_by_day = (0..max_days)
-        .filter_map(|d| {
+    let hours = finished.iter().map(|s| s.sim_s).fold(0.0, f64::max) / HOUR_S;
+    let curve_bin_h = curve_bin_h(hours);
+    let bins = (hours / curve_bin_h as f64).ceil() as usize;
+    let rescue_curve = (0..bins)
+        .filter_map(|b| {
+            let hours = b * curve_bin_h..(b + 1) * curve_bin_h;
             let per_seed: Vec<f64> = finished
                 .iter()
-                .filter_map(|s| s.rescues_by_day.get(d).map(|r| f64::from(*r)))
+                .filter(|s| s.rescues_by_hour.len() >= hours.end)
+                .map(|s| {
+                    let n: u32 = s.rescues_by_hour[hours.clone()].iter().sum();
+                    f64::from(n) * 24.0 / curve_bin_h as f64
+                })
                 .collect();
             Estimate::of(&per_seed)
         })
         .collect();
-    let hours = finished.iter().map(|s| s.sim_s).fold(0.0, f64::max) / 3600.0;
     let survival_by_hour = (0..=hours.ceil() as usize)
         .map(|h| {
-            let t_s = h as f64 * 3600.0;
+            let t_s = h as f64 * HOUR_S;
             let alive = finished
                 .iter()
                 .filter(|s| s.first_brownout_s.is_none_or(|b| b > t_s))
@@ -248,8 +253,19 @@ fn group(rows: &[&Row]) -> Group {
             })
             .collect(),
         figures,
-        rescues_by_day,
+        curve_bin_h,
+        rescue_curve,
         survival_by_hour,
+    }
+}
+
+/// Bins of the learning curve, hours: a day for lives of three days or
+/// more, else a quarter of the life, so a short sweep still has a curve.
+fn curve_bin_h(hours: f64) -> usize {
+    if hours >= 72.0 {
+        24
+    } else {
+        ((hours / 4.0).ceil() as usize).max(1)
     }
 }
 
@@ -491,11 +507,10 @@ fn html(table: &Table) -> String {
         .groups
         .iter()
         .map(|g| {
-            let points = g.rescues_by_day.iter().enumerate();
-            (
-                label(g),
-                points.map(|(d, e)| (d as f64 + 1.0, e.mean)).collect(),
-            )
+            let bin_d = g.curve_bin_h as f64 / 24.0;
+            let centre = |b: usize| (b as f64 + 0.5) * bin_d;
+            let points = g.rescue_curve.iter().enumerate();
+            (label(g), points.map(|(b, e)| (centre(b), e.mean)).collect())
         })
         .collect();
     let survival: Vec<_> = table
@@ -508,9 +523,9 @@ fn html(table: &Table) -> String {
         .collect();
     for chart in [
         curves_svg(
-            "Learning curves: rescues per simulated day",
-            "day",
-            "rescues (mean over seeds)",
+            "Learning curves: rescues per simulated day, over the life",
+            "simulated days (bin centres)",
+            "rescues per day (mean over seeds)",
             &learning,
         ),
         curves_svg(
@@ -560,6 +575,15 @@ mod tests {
         let p = Estimate::proportion(0, 5).expect("n > 0");
         assert_eq!((p.mean, p.low), (0.0, 0.0));
         assert!(p.high > 0.3 && p.high < 0.6, "{p:?}");
+    }
+
+    #[test]
+    fn learning_curves_have_day_bins_for_long_lives_and_four_bins_for_short_ones() {
+        assert_eq!(curve_bin_h(72.0), 24);
+        assert_eq!(curve_bin_h(240.0), 24);
+        assert_eq!(curve_bin_h(24.0), 6);
+        assert_eq!(curve_bin_h(12.0), 3);
+        assert_eq!(curve_bin_h(0.01), 1);
     }
 
     #[test]
