@@ -10,7 +10,8 @@ target=riscv32imc-unknown-none-elf
 
 echo "::: ESP32-C3 image: the firmware resolves as in the root workspace"
 tree() { cargo tree -q --locked "$@" -p emergent-firmware -e normal --target "$target" --prefix none | sed 's/ (\*)$//' | sort -u; }
-if ! diff <(tree) <(tree --manifest-path "$manifest"); then
+# The image builds the firmware with its `defmt` feature; so does this side.
+if ! diff <(tree --features defmt) <(tree --manifest-path "$manifest"); then
   echo "firmware/esp32c3/Cargo.lock resolves the firmware's dependencies differently from Cargo.lock;" >&2
   echo "hint: align them with 'cargo update --manifest-path $manifest -p <crate> --precise <root version>'" >&2
   exit 1

@@ -1,6 +1,7 @@
 //! Hands the linker esp-hal's `linkall.x` (memory map, ROM symbols, the
-//! runtime's sections), for the bare-metal target only: the host build of
-//! this crate is a stub and links normally.
+//! runtime's sections) and defmt's `defmt.x` (the log strings' table), for
+//! the bare-metal target only: the host build of this crate is a stub and
+//! links normally.
 
 use std::env;
 
@@ -10,4 +11,5 @@ fn main() {
         return;
     }
     println!("cargo:rustc-link-arg-bins=-Tlinkall.x");
+    println!("cargo:rustc-link-arg-bins=-Tdefmt.x");
 }

@@ -1,5 +1,6 @@
-//! Hands the linker `memory.x` and riscv-rt's `link.x`, for the bare-metal
-//! target only: host builds of this crate are a stub and link normally.
+//! Hands the linker `memory.x`, riscv-rt's `link.x` and defmt's `defmt.x`
+//! (the log strings' table), for the bare-metal target only: host builds
+//! of this crate are a stub and link normally.
 
 use std::{env, fs, path::PathBuf};
 
@@ -14,4 +15,5 @@ fn main() {
     println!("cargo:rustc-link-search={}", out.display());
     println!("cargo:rustc-link-arg-bins=-Tmemory.x");
     println!("cargo:rustc-link-arg-bins=-Tlink.x");
+    println!("cargo:rustc-link-arg-bins=-Tdefmt.x");
 }

@@ -11,12 +11,15 @@
 //! core.
 //!
 //! Promises, each defended by a test or a property suite:
-//! - `no_std`, no `alloc`, no `unsafe`;
+//! - `no_std`, no `alloc`, no `unsafe` (with feature `defmt`, only the
+//!   defmt logger's impl in [`agent::defmt_log`]);
 //! - a tick never allocates and touches a bounded subset of memory;
 //! - the same schema, parameters and seed give the same actions, bit for bit;
 //! - decoding a life-state blob never panics.
 #![no_std]
-#![forbid(unsafe_code)]
+// Feature `defmt` allows `unsafe` in the logger's module alone; the
+// workspace lint denies it everywhere else.
+#![cfg_attr(not(feature = "defmt"), forbid(unsafe_code))]
 
 pub mod agent;
 pub mod board;

@@ -78,6 +78,14 @@ pub enum RigError {
     /// A sweep or merge could not start or finish.
     #[error(transparent)]
     Sweep(#[from] crate::sweep::SweepError),
+    /// The `--defmt-elf` file has no defmt table to decode board logs with.
+    #[error("{}: {reason}", path.display())]
+    DefmtElf {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
     /// A life-state file does not restore.
     #[error("{}: not a life state this firmware can restore", path.display())]
     Life {
@@ -100,6 +108,7 @@ impl RigError {
             | Self::Life { .. }
             | Self::BadRecording(_)
             | Self::Backend(_)
+            | Self::DefmtElf { .. }
             | Self::LinkBudget { .. } => exit::BAD_INPUT,
             Self::Port { .. } | Self::BoardEmu(_) => exit::ENVIRONMENT,
             Self::Link(e) if e.is_bad_input() => exit::BAD_INPUT,
@@ -122,6 +131,9 @@ impl RigError {
                 Some("list sensor channels by their reference-body names in [body]".into())
             }
             Self::Record(e) | Self::BadRecording(e) => Some(e.hint().into()),
+            Self::DefmtElf { .. } => Some(
+                "pass the ELF the board was flashed with (firmware/esp32c3's release image)".into(),
+            ),
             Self::Backend(_) => Some("pass --backend native, board-emu or serial:/dev/ttyUSB0@115200".into()),
             Self::LinkBudget { .. } => Some(
                 "raise the baud rate with --backend serial:PORT@BAUD, or lower tick_hz in the scenario's [run]".into(),

@@ -6,16 +6,19 @@
 //! handed the sensor frame its own drivers read from the virtual
 //! peripherals, and its action goes back through its motor and LED drivers
 //! into the twin; observers (telemetry, summary, report, expectations) get
-//! the tick's record with ground truth.
+//! the tick's record with ground truth. What the board logged goes into
+//! the events of the tick it arrived in (after the configure, a boot or the
+//! tick's exchange).
 //!
 //! What it must not do: read a wall clock inside the loop (wall time is only
 //! measured around the link, for `tick_ns`), or hand the firmware anything
 //! but sensor frames.
 //!
 //! Invariants: the same scenario and seed give the same records, bit for
-//! bit, whatever the speed of the machine; a link that fails mid-run still
-//! leaves all four outputs, complete up to the last tick done, and the run
-//! then returns the link's error.
+//! bit, whatever the speed of the machine (but for the tick a board's log
+//! line lands in, which a serial line's timing may shift by one); a link
+//! that fails mid-run still leaves all four outputs, complete up to the
+//! last tick done, and the run then returns the link's error.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -184,6 +187,7 @@ pub fn run(
             restored: boot.restored || initial_life.is_some(),
         },
     }];
+    board_logs(link, 0, &mut events);
 
     let substeps = run.physics_hz / run.tick_hz;
     let total_ticks = (run.duration_s * f64::from(run.tick_hz)).round() as u64;
@@ -203,9 +207,11 @@ pub fn run(
     // A link that fails mid-run ends the loop; the ticks done are still
     // recorded in full before the error is returned.
     let mut link_failure: Option<LinkError> = None;
+    let mut last_tick = 0;
 
     for tick in 0..total_ticks {
         let tick32 = tick as u32;
+        last_tick = tick32;
         let sim_s = tick as f64 / f64::from(run.tick_hz);
 
         while let Some(p) = scenario
@@ -240,6 +246,7 @@ pub fn run(
                 }),
                 None => Ok(boot),
             });
+            board_logs(link, tick32, &mut events);
             let boot = match booted {
                 Ok(boot) => boot,
                 Err(e) => {
@@ -286,14 +293,16 @@ pub fn run(
             adapter.present(&physical);
             let frame = adapter.sample(tick32);
             let started = Instant::now();
-            let a = match link.tick(&frame) {
+            let answered = link.tick(&frame);
+            tick_ns = started.elapsed().as_nanos() as u64;
+            board_logs(link, tick32, &mut events);
+            let a = match answered {
                 Ok(a) => a,
                 Err(e) => {
                     link_failure = Some(e);
                     break;
                 }
             };
-            tick_ns = started.elapsed().as_nanos() as u64;
             world.set_actuators(adapter.actuate(&a.action))?;
             sensors = frame.counts[..config.schema.sensors.len()].to_vec();
             actions = a.action.counts[..config.schema.actuators.len()].to_vec();
@@ -384,6 +393,11 @@ pub fn run(
         // The board's life is out of reach; the hash covers the twin alone.
         Some(_) => Vec::new(),
     };
+    // The board's last words: after the final exchange, or the failed one.
+    board_logs(link, last_tick, &mut events);
+    if let Some(telemetry) = &mut telemetry {
+        telemetry.events(&events)?;
+    }
     if let (Some(path), None) = (&options.life, &link_failure) {
         std::fs::write(path, &blob).map_err(|e| RigError::Output {
             path: path.clone(),
@@ -421,6 +435,14 @@ pub fn run(
         return Err(RigError::Link(e));
     }
     Ok(RunOutcome { summary, passed })
+}
+
+/// Moves the lines the board logged since the last call into `events`.
+fn board_logs(link: &mut dyn Link, tick: u32, events: &mut Vec<Event>) {
+    events.extend(link.take_board_logs().into_iter().map(|log| Event {
+        tick,
+        kind: EventKind::BoardLog(log),
+    }));
 }
 
 /// Applies one perturbation to the world or the body adapter.

@@ -99,7 +99,9 @@ pub struct Event {
     pub kind: EventKind,
 }
 
-/// Kinds of [`Event`].
+/// Kinds of [`Event`]. Internally tagged, so no variant may carry a float:
+/// under serde_json's `arbitrary_precision` (which defmt-decoder turns on)
+/// a float inside such an enum does not read back.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum EventKind {
@@ -126,6 +128,34 @@ pub enum EventKind {
     DockRelease,
     /// The bumper closed.
     Collision,
+    /// The board logged a line (its agent's text, or a defmt frame decoded
+    /// on the host); only boards at the end of a serial line log.
+    BoardLog(BoardLog),
+}
+
+/// How much a board's log line matters.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BoardLogLevel {
+    /// Something failed.
+    Error,
+    /// Something looks wrong (also: a frame the host could not decode).
+    Warn,
+    /// Progress.
+    Info,
+    /// Detail.
+    Debug,
+    /// Finer detail (defmt's `trace!`).
+    Trace,
+}
+
+/// One line a board logged, as the host decoded it.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct BoardLog {
+    /// How much it matters.
+    pub level: BoardLogLevel,
+    /// The line.
+    pub text: String,
 }
 
 /// Looks signals up by name in tick records of one body.

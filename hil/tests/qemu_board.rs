@@ -2,7 +2,9 @@
 //! costs in retired instructions with a full contingency memory and while a
 //! snapshot is served, held against a committed baseline and the 100,000
 //! instruction budget; and that the same scenario and seed give the same
-//! actions and the same state hash on the native and the QEMU backends.
+//! actions and the same state hash on the native and the QEMU backends,
+//! while the image's defmt boot line, decoded on the host, lands in the
+//! telemetry's events.
 //!
 //! The image is not built here: ci/check.sh builds it before the tests
 //! (`cargo build -p emergent-qemu --release --target
@@ -24,7 +26,9 @@ use emergent_hil::link::qemu::{self, QemuLink};
 use emergent_hil::link::serial::SerialOptions;
 use emergent_hil::link::{Boot, Link, LinkError, TickAnswer};
 use emergent_hil::lockstep::{self, Outputs, Progress, RunOptions};
+use emergent_hil::record::read_recording;
 use emergent_hil::scenario::Scenario;
+use emergent_hil::signals::{BoardLog, BoardLogLevel, EventKind};
 use emergent_properties::restless_frame;
 
 /// The budget a tick must fit on the real board.
@@ -213,13 +217,18 @@ impl Link for Recording<'_> {
     fn restore_life(&mut self, blob: &[u8]) -> Result<(), LinkError> {
         self.inner.restore_life(blob)
     }
+
+    fn take_board_logs(&mut self) -> Vec<BoardLog> {
+        self.inner.take_board_logs()
+    }
 }
 
+/// The run's actions, its state hash and the board logs in its telemetry.
 fn run_recorded(
     scenario: &Scenario,
     link: &mut dyn Link,
     name: &str,
-) -> (Vec<[i16; ACTUATORS]>, String) {
+) -> (Vec<[i16; ACTUATORS]>, String, Vec<BoardLog>) {
     let out_dir =
         std::env::temp_dir().join(format!("emergent-qemu-board-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out_dir);
@@ -239,10 +248,20 @@ fn run_recorded(
         },
     )
     .expect("the run completes");
+    let logs = read_recording(&out_dir.join("telemetry.mcap"))
+        .expect("the telemetry reads back")
+        .events
+        .into_iter()
+        .filter_map(|e| match e.kind {
+            EventKind::BoardLog(log) => Some(log),
+            _ => None,
+        })
+        .collect();
     let _ = std::fs::remove_dir_all(&out_dir);
     (
         recording.actions.iter().map(|a| a.counts).collect(),
         outcome.summary.state_hash,
+        logs,
     )
 }
 
@@ -257,7 +276,8 @@ fn native_and_qemu_give_the_same_actions_and_state_hash() {
         .expect("overrides apply");
     let ticks = emergent_hil::cli::snapshot_ticks(&scenario);
     let mut native = NativeLink::new(ticks).expect("native link");
-    let (native_actions, native_hash) = run_recorded(&scenario, &mut native, "native");
+    let (native_actions, native_hash, native_logs) = run_recorded(&scenario, &mut native, "native");
+    assert!(native_logs.is_empty(), "{native_logs:?}");
     let mut board = QemuLink::start(
         &image,
         SerialOptions {
@@ -267,7 +287,7 @@ fn native_and_qemu_give_the_same_actions_and_state_hash() {
     )
     .expect("the QEMU board boots");
     let started = Instant::now();
-    let (board_actions, board_hash) = run_recorded(&scenario, &mut board, "qemu");
+    let (board_actions, board_hash, board_logs) = run_recorded(&scenario, &mut board, "qemu");
     let _ = writeln!(
         std::io::stderr(),
         "dock-approach, 10 s: {} ticks through QEMU in {:.1} s",
@@ -287,4 +307,15 @@ fn native_and_qemu_give_the_same_actions_and_state_hash() {
         );
     }
     assert_eq!(native_hash, board_hash, "state hashes differ");
+    let boot_line = BoardLog {
+        level: BoardLogLevel::Info,
+        text: format!(
+            "board agent up: protocol {}",
+            emergent_firmware::wire::PROTOCOL_VERSION
+        ),
+    };
+    assert!(
+        board_logs.contains(&boot_line),
+        "no decoded boot line among the board's logs: {board_logs:?}"
+    );
 }

@@ -10,9 +10,9 @@ use emergent_firmware::board::couplings::reference_config;
 use emergent_firmware::board::reference::{ACTUATORS, SENSORS};
 use emergent_firmware::organism::Organism;
 use emergent_firmware::wire::{
-    self, ActionFrameMsg, BoardMessage, CHUNK_LEN, Capabilities, ErrorCode, Hello, HostMessage,
-    LOG_TEXT_LEN, LogLevel, MAX_CONFIG_LEN, MAX_FRAME_LEN, SensorFrameMsg, TransferChunk,
-    WIRE_MAX_ACTUATORS as A, WIRE_MAX_SENSORS as S,
+    self, ActionFrameMsg, BoardMessage, CHUNK_LEN, Capabilities, DEFMT_FRAME_LEN, ErrorCode, Hello,
+    HostMessage, LOG_TEXT_LEN, LogLevel, MAX_CONFIG_LEN, MAX_FRAME_LEN, SensorFrameMsg,
+    TransferChunk, WIRE_MAX_ACTUATORS as A, WIRE_MAX_SENSORS as S,
 };
 use heapless::{String, Vec};
 use proptest::prelude::*;
@@ -121,6 +121,11 @@ fn board_message() -> impl Strategy<Value = BoardMessage<A>> {
             BoardMessage::Log {
                 level: LEVELS[i],
                 text,
+            }
+        }),
+        prop::collection::vec(any::<u8>(), 0..=DEFMT_FRAME_LEN).prop_map(|frame| {
+            BoardMessage::Defmt {
+                frame: Vec::from_slice(&frame).expect("at most DEFMT_FRAME_LEN bytes"),
             }
         }),
     ]

@@ -12,8 +12,8 @@
 
 use core::panic::PanicInfo;
 
-use emergent_firmware::agent::{Agent, AgentError, CounterMeter};
-use emergent_firmware::wire::{Capabilities, LogLevel};
+use emergent_firmware::agent::{Agent, CounterMeter, defmt_log};
+use emergent_firmware::wire::Capabilities;
 use esp_hal::Blocking;
 use esp_hal::clock::CpuClock;
 use esp_hal::system::software_reset;
@@ -62,18 +62,7 @@ fn main() -> ! {
     };
     let mut agent = Agent::new(organism, snapshot);
     let mut meter = CounterMeter::new(|| (low_level::counter(), 0), Capabilities::CYCLE_COUNT);
-    // A host that opens the port later asks for the hello; this one is for
-    // a host already listening (a reset during a run).
-    let _ = agent.announce(&mut port, &meter);
-    loop {
-        match agent.poll(&mut port, &mut meter) {
-            Ok(_) => {}
-            // The port is infallible and never ends; only an answer too
-            // large for the wire gets here. Say so and keep serving.
-            Err(AgentError::Encode(_)) => {
-                let _ = agent.log(&mut port, LogLevel::Error, "answer did not encode");
-            }
-            Err(_) => {}
-        }
-    }
+    // The loop shared with the QEMU image: its defmt lines, an answer that
+    // did not encode among them, go to the host.
+    defmt_log::serve(&mut agent, &mut port, &mut meter)
 }

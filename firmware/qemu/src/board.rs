@@ -7,10 +7,11 @@
 //! statics, borrowed once; the tick cost brackets the organism tick only
 //! (the agent places the meter) and reads `mcycle` and `minstret`, so under
 //! `qemu -icount shift=0` a tick's instruction count is deterministic;
-//! the loop never ends, and a port fault (none can occur on this UART)
-//! or an encoding fault only skips to the next poll.
+//! the loop ([`defmt_log::serve`], shared with the ESP32-C3 image) never
+//! ends, and a port fault (none can occur on this UART) or an encoding
+//! fault only skips to the next poll; its defmt lines go to the host.
 
-use emergent_firmware::agent::{Agent, CounterMeter};
+use emergent_firmware::agent::{Agent, CounterMeter, defmt_log};
 use emergent_firmware::wire::Capabilities;
 
 use crate::low_level::{take_organism, take_snapshot_buffer};
@@ -36,8 +37,5 @@ pub fn serve() -> ! {
         Capabilities::CYCLE_COUNT.union(Capabilities::INSTRUCTION_COUNT),
     );
     let mut agent = Agent::new(organism, snapshot);
-    let _ = agent.announce(&mut uart, &meter);
-    loop {
-        let _ = agent.poll(&mut uart, &mut meter);
-    }
+    defmt_log::serve(&mut agent, &mut uart, &mut meter)
 }

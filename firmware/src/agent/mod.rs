@@ -38,12 +38,22 @@
 //! [`ReadReady`] reports) and handles at most one frame per call; the
 //! organism ticks exactly once per accepted sensor frame; the tick cost
 //! brackets the organism tick only; nothing allocates, panics or uses
-//! `unsafe`.
+//! `unsafe` (but the defmt logger's impl, [`defmt_log`], with feature
+//! `defmt`).
+//!
+//! Logs: [`Agent::log`] sends a line of text; a board built with feature
+//! `defmt` logs through defmt instead, captures each raw frame
+//! ([`captured_frames`]) and forwards it with [`Agent::send_defmt`] between
+//! polls, for the host to decode with the image's ELF.
 
+pub mod captured_frames;
+#[cfg(feature = "defmt")]
+pub mod defmt_log;
 pub mod frame_accumulator;
 pub mod tick_cost;
 pub mod transfer;
 
+pub use captured_frames::{CapturedFrame, CapturedFrames};
 pub use frame_accumulator::{Accumulated, FrameAccumulator};
 pub use tick_cost::{CounterMeter, NoTickCost, TickCostMeter};
 pub use transfer::{Transfer, TransferRefusal, TransferStep};
@@ -283,6 +293,14 @@ impl<'a, const S: usize, const A: usize, const C: usize> Agent<'a, S, A, C> {
             }
         }
         send(io, &BoardMessage::<A>::Log { level, text: line })
+    }
+
+    /// Sends one raw defmt frame; one longer than
+    /// [`wire::DEFMT_FRAME_LEN`] is refused as [`WireError::TooLong`],
+    /// never cut (a cut frame would not decode).
+    pub fn send_defmt(&mut self, io: &mut impl Write, frame: &[u8]) -> Result<(), AgentError> {
+        let frame = Vec::from_slice(frame).map_err(|_| AgentError::Encode(WireError::TooLong))?;
+        send(io, &BoardMessage::<A>::Defmt { frame })
     }
 
     /// Reads what the port has ready and handles at most one frame. Never

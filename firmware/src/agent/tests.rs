@@ -737,3 +737,28 @@ fn a_log_line_is_cut_at_a_character_boundary() {
     assert_eq!(text.len(), LOG_TEXT_LEN);
     assert_eq!(FIRMWARE_VERSION, [0, 1, 0]);
 }
+
+#[test]
+fn a_defmt_frame_goes_out_whole_and_a_longer_one_is_refused() {
+    let mut organism = boxed_organism();
+    let mut agent = Agent::new(&mut organism, &mut []);
+    let mut host = Host::new();
+    agent
+        .send_defmt(&mut BoardPort(&mut host.line), &[3, 0, 2, 0])
+        .unwrap();
+    let answers = host.pump(&mut agent, &mut NoTickCost);
+    assert_eq!(
+        answers,
+        [BoardMessage::Defmt {
+            frame: Vec::from_slice(&[3, 0, 2, 0]).unwrap()
+        }]
+    );
+    assert_eq!(
+        agent.send_defmt(
+            &mut BoardPort(&mut host.line),
+            &[1; wire::DEFMT_FRAME_LEN + 1]
+        ),
+        Err(AgentError::Encode(WireError::TooLong))
+    );
+    assert!(host.line.to_host.is_empty());
+}

@@ -12,7 +12,7 @@ use crate::frame::{ActionFrame, SensorFrame, TickCost};
 use heapless::{String, Vec};
 use serde::{Deserialize, Serialize};
 
-use super::sizes::{CHUNK_LEN, LOG_TEXT_LEN};
+use super::sizes::{CHUNK_LEN, DEFMT_FRAME_LEN, LOG_TEXT_LEN};
 
 /// What a board can do beyond the baseline, as bit flags.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -160,6 +160,7 @@ impl<const A: usize> ActionFrameMsg<A> {
 
 /// Why the board refused or could not answer a message.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum ErrorCode {
     /// A frame failed its COBS, CRC or postcard check and was dropped;
     /// `context` counts bad frames so far.
@@ -272,5 +273,11 @@ pub enum BoardMessage<const A: usize> {
         level: LogLevel,
         /// The text, cut at [`LOG_TEXT_LEN`] bytes.
         text: String<LOG_TEXT_LEN>,
+    },
+    /// One raw defmt log frame (index, timestamp, arguments, not
+    /// rzcobs-encoded), for the host to decode with the image's ELF.
+    Defmt {
+        /// The frame's bytes, at most [`DEFMT_FRAME_LEN`].
+        frame: Vec<u8, DEFMT_FRAME_LEN>,
     },
 }

@@ -10,7 +10,7 @@
 //! - [`HostMessage`]: host to board (hello request, configure chunks,
 //!   sensor frames, snapshot get and put, reset);
 //! - [`BoardMessage`]: board to host (hello, configure progress, action
-//!   frames, snapshot chunks, errors, logs).
+//!   frames, snapshot chunks, errors, logs, raw defmt frames).
 //!
 //! Configuration and life-state snapshots are too large for one frame, so
 //! they travel as [`TransferChunk`]s: the total length, the chunk's offset,
@@ -44,15 +44,16 @@ pub use message::{
     SensorFrameMsg, TransferChunk,
 };
 pub use sizes::{
-    CHUNK_LEN, LOG_TEXT_LEN, MAX_CONFIG_LEN, MAX_FRAME_LEN, MAX_MESSAGE_LEN, WIRE_MAX_ACTUATORS,
-    WIRE_MAX_SENSORS,
+    CHUNK_LEN, DEFMT_FRAME_LEN, LOG_TEXT_LEN, MAX_CONFIG_LEN, MAX_FRAME_LEN, MAX_MESSAGE_LEN,
+    WIRE_MAX_ACTUATORS, WIRE_MAX_SENSORS,
 };
 
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
-/// Version of the message layout; bumped whenever an encoding changes.
-pub const PROTOCOL_VERSION: u16 = 1;
+/// Version of the message layout; bumped whenever an encoding changes
+/// (2: [`BoardMessage::Defmt`]).
+pub const PROTOCOL_VERSION: u16 = 2;
 
 /// Bytes of the CRC-32 trailer inside a frame.
 pub const CRC_LEN: usize = 4;

@@ -20,6 +20,11 @@ use crate::schema::NAME_LEN;
 pub const CHUNK_LEN: usize = 256;
 /// Longest log text, in bytes.
 pub const LOG_TEXT_LEN: usize = 96;
+/// Longest raw defmt frame a [`super::BoardMessage::Defmt`] carries, in
+/// bytes: an index, a timestamp and a few arguments fit many times over,
+/// and the message stays shorter than a transfer chunk, so
+/// [`MAX_FRAME_LEN`] does not grow.
+pub const DEFMT_FRAME_LEN: usize = 128;
 /// Most sensor channels a frame is sized for (the organism's channel masks
 /// are `u32`).
 pub const WIRE_MAX_SENSORS: usize = 32;
@@ -76,8 +81,9 @@ pub const fn host_message_max_len(sensors: usize) -> usize {
 pub const fn board_message_max_len(actuators: usize) -> usize {
     let error = TAG + U32;
     let log = TAG + varint_len(LOG_TEXT_LEN) + LOG_TEXT_LEN;
+    let defmt = varint_len(DEFMT_FRAME_LEN) + DEFMT_FRAME_LEN;
     TAG + max(
-        max(HELLO_MAX_LEN, TRANSFER_CHUNK_MAX_LEN),
+        max(max(HELLO_MAX_LEN, TRANSFER_CHUNK_MAX_LEN), defmt),
         max(
             max(action_frame_msg_max_len(actuators), U32),
             max(error, log),

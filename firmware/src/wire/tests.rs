@@ -77,7 +77,7 @@ fn longest_log() -> String<LOG_TEXT_LEN> {
     text
 }
 
-fn board_messages() -> [BoardMessage<A>; 10] {
+fn board_messages() -> [BoardMessage<A>; 12] {
     [
         BoardMessage::Hello(Hello {
             protocol_version: u16::MAX,
@@ -124,6 +124,10 @@ fn board_messages() -> [BoardMessage<A>; 10] {
             level: LogLevel::Error,
             text: String::new(),
         },
+        BoardMessage::Defmt {
+            frame: (0..DEFMT_FRAME_LEN).map(|i| (i % 255 + 1) as u8).collect(),
+        },
+        BoardMessage::Defmt { frame: Vec::new() },
     ]
 }
 

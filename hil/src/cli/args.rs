@@ -38,6 +38,9 @@ pub enum Command {
         /// Where the firmware runs: native, board-emu (the board agent on a pty in this process), qemu[:IMAGE] (the RV32 image in QEMU; default image under $CARGO_TARGET_DIR or target/, riscv32imc-unknown-none-elf/release/emergent-qemu), or serial:PORT[@BAUD].
         #[arg(long, default_value = "native")]
         backend: String,
+        /// The ELF the board on `serial:PORT` runs, to decode its defmt log lines [default: the ESP32-C3 release image `rig flash` writes, if built].
+        #[arg(long = "defmt-elf")]
+        defmt_elf: Option<PathBuf>,
     },
     /// Validate a scenario without running it.
     Check {

@@ -69,6 +69,7 @@ fn dispatch(command: Command) -> Result<u8, RigError> {
             life,
             quiet,
             backend,
+            defmt_elf,
         } => run(
             &scenario,
             out,
@@ -77,6 +78,7 @@ fn dispatch(command: Command) -> Result<u8, RigError> {
             life,
             !quiet && std::io::stderr().is_terminal(),
             &backend,
+            defmt_elf,
         ),
         Command::BoardEmu { port } => board_emu(port.as_deref()),
         Command::Check { scenario } => check(&scenario),
@@ -106,10 +108,19 @@ fn dispatch(command: Command) -> Result<u8, RigError> {
             jobs,
             shard,
             quiet,
-        } => run_sweep(&sweep, out, jobs, &shard, !quiet && std::io::stderr().is_terminal()),
+        } => run_sweep(
+            &sweep,
+            out,
+            jobs,
+            &shard,
+            !quiet && std::io::stderr().is_terminal(),
+        ),
         Command::Merge { dirs, out } => {
             let outcome = crate::sweep::merge(&dirs, &out)?;
-            print!("{}", std::fs::read_to_string(out.join("table.md")).unwrap_or_default());
+            print!(
+                "{}",
+                std::fs::read_to_string(out.join("table.md")).unwrap_or_default()
+            );
             for f in &outcome.files {
                 println!("wrote {}", f.display());
             }
@@ -149,7 +160,10 @@ fn run_sweep(
         outcome.failed.len()
     );
     for id in &outcome.failed {
-        println!("  failed: {id} (see {})", crate::sweep::Row::path(&out, id).display());
+        println!(
+            "  failed: {id} (see {})",
+            crate::sweep::Row::path(&out, id).display()
+        );
     }
     println!("merge with `rig merge {} --out REPORT_DIR`", out.display());
     Ok(exit::SUCCESS)
@@ -166,6 +180,7 @@ pub fn native_link(scenario: &Scenario) -> Result<Box<dyn Link>, RigError> {
 }
 
 /// `rig run`.
+#[allow(clippy::too_many_arguments)] // one per command-line option
 fn run(
     path: &Path,
     out: Option<PathBuf>,
@@ -174,6 +189,7 @@ fn run(
     life: Option<PathBuf>,
     progress: bool,
     backend: &str,
+    defmt_elf: Option<PathBuf>,
 ) -> Result<u8, RigError> {
     let scenario = Scenario::load(path)?.with_overrides(seed, duration_s)?;
     check_summary_fields(&scenario)?;
@@ -183,7 +199,7 @@ fn run(
     // The emulator outlives the link that talks to it (locals drop in
     // reverse order).
     let mut _emu = None;
-    let mut link = open_link(&scenario, &backend, &mut _emu)?;
+    let mut link = open_link(&scenario, &backend, &mut _emu, defmt_elf)?;
     let outcome = lockstep::run(
         &scenario,
         &mut *link,
@@ -333,11 +349,14 @@ fn check_link_budget(scenario: &Scenario, backend: &Backend) -> Result<(), RigEr
     }
 }
 
-/// The link of `backend`; a board emulator it starts goes into `emu`.
+/// The link of `backend`; a board emulator it starts goes into `emu`. A
+/// board on a serial port gets the defmt table of `defmt_elf`, else of the
+/// ESP32-C3 image `rig flash` would flash, if it is built.
 fn open_link(
     scenario: &Scenario,
     backend: &Backend,
     emu: &mut Option<BoardEmu>,
+    defmt_elf: Option<PathBuf>,
 ) -> Result<Box<dyn Link>, RigError> {
     if scenario.run.controller.is_comparator() && *backend != Backend::Native {
         return Err(RigError::Backend(format!(
@@ -372,7 +391,21 @@ fn open_link(
                     port: port.clone(),
                     source: e,
                 })?;
-            Box::new(SerialLink::open(opened, options)?)
+            let elf = defmt_elf.or_else(|| {
+                Some(flash::default_image(args::Chip::Esp32c3)).filter(|p| p.is_file())
+            });
+            let table = match elf {
+                Some(path) => Some(
+                    crate::link::board_log::load_table(&path)
+                        .map_err(|reason| RigError::DefmtElf { path, reason })?,
+                ),
+                None => None,
+            };
+            let mut link = SerialLink::open(opened, options)?;
+            if let Some(table) = table {
+                link.set_defmt_table(table);
+            }
+            Box::new(link)
         }
     })
 }

@@ -4,7 +4,9 @@
 //!
 //! What it must not know: the host's lockstep rules or the twin. It is a
 //! board: it announces itself, answers frames and measures nothing
-//! ([`NoTickCost`]).
+//! ([`NoTickCost`]). It logs through the host's `log` facade what a board
+//! image says in defmt (up, bad frames, refusals); the rig's run needs no
+//! logger, so without one these lines go nowhere.
 //!
 //! Invariants: the agent is the firmware's, unchanged; a reset request
 //! (see [`BoardEmu::reset`]) rebuilds it from nothing, as a power-on reset
@@ -16,8 +18,8 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::thread::JoinHandle;
 
-use emergent_firmware::agent::{Agent, AgentError, NoTickCost};
-use emergent_firmware::life_state;
+use emergent_firmware::agent::{Agent, AgentError, Event, NoTickCost};
+use emergent_firmware::{life_state, wire};
 
 use super::native::{CAPACITY, NativeOrganism};
 use super::serial::ByteStream;
@@ -139,11 +141,19 @@ pub fn serve(
         let mut organism: Box<NativeOrganism> = Box::new(NativeOrganism::new());
         let mut agent = Box::new(Agent::new(&mut *organism, &mut snapshot));
         reset.store(false, Ordering::Relaxed);
+        log::info!("board emulator up: protocol {}", wire::PROTOCOL_VERSION);
         agent
             .announce(&mut io, &meter)
             .map_err(BoardEmuError::Port)?;
         while !stop.load(Ordering::Relaxed) && !reset.load(Ordering::Relaxed) {
             match agent.poll(&mut io, &mut meter) {
+                Ok(Event::BadFrame(e)) => log::warn!(
+                    "board emulator: bad frame dropped ({e:?}; {} so far)",
+                    agent.stats().bad_frames
+                ),
+                Ok(Event::Refused(code)) => {
+                    log::warn!("board emulator: refused a message: {code:?}")
+                }
                 Ok(_) => {}
                 Err(AgentError::EndOfStream | AgentError::Read(_)) if tolerate_no_peer => {}
                 Err(e) => return Err(BoardEmuError::Port(e)),

@@ -7,6 +7,7 @@
 //! configuration, sensor frames and life-state blobs.
 
 pub mod board_emu;
+pub mod board_log;
 pub mod budget;
 pub mod faults;
 pub mod native;
@@ -129,5 +130,11 @@ pub trait Link {
     /// no line has none.
     fn serial_stats(&self) -> Option<serial::SerialStats> {
         None
+    }
+
+    /// The lines the board logged since the last call, oldest first; a
+    /// link with no board has none.
+    fn take_board_logs(&mut self) -> Vec<crate::signals::BoardLog> {
+        Vec::new()
     }
 }

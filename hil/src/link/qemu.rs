@@ -12,6 +12,11 @@
 //! What it must not know: the wire format and the lockstep rules (the
 //! serial link owns them); the organism.
 //!
+//! The image's defmt lines reach the rig's board logs: the serial link
+//! decodes them with the image's own defmt table, and the boot lines that
+//! arrive with the boot hello (which the link must not see) are handed to
+//! it as stray bytes.
+//!
 //! Invariants: QEMU starts paused (`-S`) and runs only once the pty is
 //! open, so no byte the board sends is lost; the QEMU process never
 //! outlives the [`QemuBoard`] (killed and reaped on drop); a missing QEMU
@@ -294,14 +299,18 @@ impl SharedPty {
         f(&mut port)
     }
 
-    /// Reads and drops what the board says until it is quiet for
-    /// [`BOOT_QUIET`].
-    fn drain(&self) {
+    /// Reads what the board says until it is quiet for [`BOOT_QUIET`],
+    /// and returns it.
+    fn drain(&self) -> Vec<u8> {
+        let mut said = Vec::new();
         let mut quiet_since = Instant::now();
         let mut buf = [0u8; 256];
         while quiet_since.elapsed() < BOOT_QUIET {
             match self.with(|p| p.read(&mut buf)) {
-                Ok(n) if n > 0 => quiet_since = Instant::now(),
+                Ok(n) if n > 0 => {
+                    said.extend_from_slice(&buf[..n]);
+                    quiet_since = Instant::now();
+                }
                 Ok(_) => {}
                 Err(e)
                     if matches!(
@@ -311,6 +320,7 @@ impl SharedPty {
                 Err(_) => break,
             }
         }
+        said
     }
 }
 
@@ -342,8 +352,10 @@ pub struct QemuLink {
 }
 
 impl QemuLink {
-    /// Boots `image` in QEMU and opens the serial link on its UART.
+    /// Boots `image` in QEMU and opens the serial link on its UART, with
+    /// the image's defmt table for its log lines (none if it has none).
     pub fn start(image: &Path, options: SerialOptions) -> Result<Self, LinkError> {
+        let table = super::board_log::load_table(image).ok();
         let mut board = QemuBoard::start(image)?;
         let path = board.pty().to_string_lossy().into_owned();
         let port = serialport::new(&path, 115_200)
@@ -352,8 +364,12 @@ impl QemuLink {
             .map_err(|source| QemuError::Pty { path, source })?;
         let pty = SharedPty(Arc::new(Mutex::new(port)));
         board.resume()?;
-        pty.drain();
-        let serial = SerialLink::over(Box::new(pty.clone()), options)?;
+        let boot_chatter = pty.drain();
+        let mut serial = SerialLink::over(Box::new(pty.clone()), options)?;
+        if let Some(table) = table {
+            serial.set_defmt_table(table);
+        }
+        serial.note_stray_bytes(&boot_chatter);
         Ok(Self { serial, pty, board })
     }
 
@@ -383,7 +399,8 @@ impl Link for QemuLink {
 
     fn power_on(&mut self) -> Result<Boot, LinkError> {
         self.board.reboot()?;
-        self.pty.drain();
+        let boot_chatter = self.pty.drain();
+        self.serial.note_stray_bytes(&boot_chatter);
         self.serial.power_on()
     }
 
@@ -397,5 +414,9 @@ impl Link for QemuLink {
 
     fn serial_stats(&self) -> Option<super::serial::SerialStats> {
         self.serial.serial_stats()
+    }
+
+    fn take_board_logs(&mut self) -> Vec<crate::signals::BoardLog> {
+        self.serial.take_board_logs()
     }
 }

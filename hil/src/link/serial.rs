@@ -17,7 +17,10 @@
 //!   board if it lost its configuration, put the last snapshot back, reset it
 //!   with `restore_snapshot`, and send the current frame again;
 //! - a board that stays silent for [`SerialOptions::max_attempts`] timeouts,
-//!   or a port that fails, is a [`LinkError`], never a hang.
+//!   or a port that fails, is a [`LinkError`], never a hang;
+//! - log lines and defmt frames may arrive between any two answers; they
+//!   are kept, and decoded (with the defmt table, if one was given) when
+//!   [`Link::take_board_logs`] asks for them.
 //!
 //! Invariants: wall time is read only for reply deadlines, so timeouts
 //! change how long a run takes, never its action stream; every message the
@@ -31,12 +34,13 @@ use emergent_firmware::frame::SensorFrame;
 use emergent_firmware::life_state;
 use emergent_firmware::organism::OrganismConfig;
 use emergent_firmware::wire::{
-    self, BoardMessage, CHUNK_LEN, ErrorCode, Hello, HostMessage, MAX_CONFIG_LEN, MAX_FRAME_LEN,
-    SensorFrameMsg, TransferChunk,
+    self, BoardMessage, CHUNK_LEN, ErrorCode, Hello, HostMessage, LogLevel, MAX_CONFIG_LEN,
+    MAX_FRAME_LEN, SensorFrameMsg, TransferChunk,
 };
 
-use super::{Boot, Link, LinkError, TickAnswer};
+use super::{Boot, Link, LinkError, TickAnswer, board_log};
 use crate::body_adapter::{ACTUATORS, SENSORS};
+use crate::signals::BoardLog;
 
 /// A bidirectional byte stream whose reads give up after a short timeout
 /// (returning [`ErrorKind::TimedOut`] or [`ErrorKind::WouldBlock`]) rather
@@ -80,8 +84,15 @@ pub struct SerialStats {
     pub board_resets: u64,
     /// Snapshots taken from the board.
     pub snapshots: u64,
-    /// Log lines the board sent.
+    /// Log lines and defmt frames the board sent.
     pub logs: u64,
+}
+
+/// A board log as it arrived, decoded when taken.
+#[derive(Debug)]
+enum PendingLog {
+    Text(LogLevel, String),
+    Defmt(Vec<u8>),
 }
 
 /// Read granularity of the port: short, so deadlines are kept closely.
@@ -102,6 +113,8 @@ pub struct SerialLink {
     snapshot: Option<Vec<u8>>,
     powered: bool,
     stats: SerialStats,
+    logs: Vec<PendingLog>,
+    defmt_table: Option<defmt_decoder::Table>,
 }
 
 /// What arrived while waiting for an answer.
@@ -156,6 +169,8 @@ impl SerialLink {
             snapshot: None,
             powered: true,
             stats: SerialStats::default(),
+            logs: Vec::new(),
+            defmt_table: None,
         };
         link.pending.clear();
         link.hello = link.request_hello(&HostMessage::RequestHello, "a hello")?;
@@ -177,6 +192,26 @@ impl SerialLink {
     /// How the link has fared so far.
     pub fn stats(&self) -> SerialStats {
         self.stats
+    }
+
+    /// Decodes the board's defmt frames with `table` (from its image's
+    /// ELF, [`board_log::load_table`]); without one they are placeholders.
+    pub fn set_defmt_table(&mut self, table: defmt_decoder::Table) {
+        self.defmt_table = Some(table);
+    }
+
+    /// Keeps the log lines among bytes the board sent while no one asked
+    /// (a boot's chatter, read past by the owner of the port); the other
+    /// messages among them are dropped.
+    pub fn note_stray_bytes(&mut self, bytes: &[u8]) {
+        let mut rx = FrameAccumulator::<MAX_FRAME_LEN>::new();
+        for &byte in bytes {
+            if let Accumulated::Frame(_) = rx.push(byte)
+                && let Ok(message) = wire::decode_board_message::<ACTUATORS>(rx.frame_mut())
+            {
+                self.note(&message);
+            }
+        }
     }
 
     /// The snapshot a board reset would fall back to, if one was taken.
@@ -295,10 +330,15 @@ impl SerialLink {
         }
     }
 
+    /// Keeps a message that answers nothing: a log line or a defmt frame.
     fn note(&mut self, message: &BoardMessage<ACTUATORS>) {
-        if matches!(message, BoardMessage::Log { .. }) {
-            self.stats.logs += 1;
-        }
+        let log = match message {
+            BoardMessage::Log { level, text } => PendingLog::Text(*level, text.as_str().into()),
+            BoardMessage::Defmt { frame } => PendingLog::Defmt(frame.to_vec()),
+            _ => return,
+        };
+        self.stats.logs += 1;
+        self.logs.push(log);
     }
 
     /// Sends the configuration in chunks until the board reports it
@@ -640,5 +680,16 @@ impl Link for SerialLink {
 
     fn serial_stats(&self) -> Option<SerialStats> {
         Some(self.stats)
+    }
+
+    fn take_board_logs(&mut self) -> Vec<BoardLog> {
+        let table = self.defmt_table.as_ref();
+        self.logs
+            .drain(..)
+            .map(|log| match log {
+                PendingLog::Text(level, text) => board_log::text_line(level, &text),
+                PendingLog::Defmt(frame) => board_log::defmt_line(table, &frame),
+            })
+            .collect()
     }
 }
