@@ -72,12 +72,14 @@ fn native_and_board_emu_over_a_pty_give_identical_actions_and_state_hash() {
     let scenario = dock_approach(10.0);
     let native_dir = out_dir("native");
     let mut native = NativeLink::new(600).expect("native link");
-    let a = lockstep::run(&scenario, &mut native, &options(&native_dir, "native")).expect("native run");
+    let a =
+        lockstep::run(&scenario, &mut native, &options(&native_dir, "native")).expect("native run");
 
     let emu = BoardEmu::spawn(board).expect("emulator starts");
     let serial_dir = out_dir("serial");
     let mut link = SerialLink::open(Box::new(host), SerialOptions::default()).expect("hello");
-    let b = lockstep::run(&scenario, &mut link, &options(&serial_dir, "board-emu")).expect("serial run");
+    let b = lockstep::run(&scenario, &mut link, &options(&serial_dir, "board-emu"))
+        .expect("serial run");
     drop(link);
     drop(emu);
 
@@ -132,7 +134,12 @@ fn faulty_run(
 fn corrupted_dropped_and_duplicated_bytes_change_no_action_and_lose_no_tick() {
     let clean = out_dir("clean");
     let mut native = NativeLink::new(600).expect("native link");
-    let a = lockstep::run(&dock_approach(10.0), &mut native, &options(&clean, "native")).expect("clean run");
+    let a = lockstep::run(
+        &dock_approach(10.0),
+        &mut native,
+        &options(&clean, "native"),
+    )
+    .expect("clean run");
     let plan = FaultPlan {
         rates: FaultRates {
             corrupt: 0.0005,
@@ -215,7 +222,11 @@ fn a_brownout_over_serial_cuts_the_board_and_boots_it_from_the_host_snapshot() {
             _ => None,
         })
         .collect();
-    assert_eq!(boots.len(), 2, "power-up and the boot after the brownout: {boots:?}");
+    assert_eq!(
+        boots.len(),
+        2,
+        "power-up and the boot after the brownout: {boots:?}"
+    );
     assert!(boots[1].1, "the board resumed from the host's snapshot");
     let line = s.serial.expect("line figures");
     assert!(line.snapshots >= 1, "{line:?}");
