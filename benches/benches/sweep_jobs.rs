@@ -15,7 +15,7 @@ fn sweep_file(dir: &Path) -> SweepFile {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let text = format!(
         "[sweep]\nname = \"jobs-bench\"\nscenario = \"{}\"\nseeds = {{ first = 1, count = 8 }}\n\
-         duration_s = 300\n\n[sweep.set]\n\"run.physics_hz\" = 120\nexpectations = []\n",
+         duration_s = 300\n\n[sweep.set]\nexpectations = []\n",
         root.join("scenarios/first-life.toml").display()
     );
     let path = dir.join("jobs-bench.toml");
@@ -66,7 +66,7 @@ fn main() {
     }
     let (one, many) = (median(one), median(many));
     println!(
-        "sweep_jobs: 8 runs of 300 s (first-life, 120 Hz physics): --jobs 1 {:.2} s, --jobs {cores} {:.2} s: {:.2}x on {cores} cores",
+        "sweep_jobs: 8 runs of 300 s (first-life, 240 Hz physics): --jobs 1 {:.2} s, --jobs {cores} {:.2} s: {:.2}x on {cores} cores",
         one.as_secs_f64(),
         many.as_secs_f64(),
         one.as_secs_f64() / many.as_secs_f64()

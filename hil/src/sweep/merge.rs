@@ -70,6 +70,23 @@ impl Estimate {
         })
     }
 
+    /// The same with its interval clipped at zero, for a figure that
+    /// cannot be negative (a t-interval over few seeds can reach below).
+    fn non_negative(self) -> Estimate {
+        Estimate {
+            low: self.low.max(0.0),
+            ..self
+        }
+    }
+
+    /// The same clipped to 0..1, for a fraction.
+    fn fraction(self) -> Estimate {
+        Estimate {
+            high: self.high.min(1.0),
+            ..self.non_negative()
+        }
+    }
+
     /// A proportion's Wilson interval, which stays inside 0..1 and is
     /// honest at 0 of n and n of n.
     pub fn proportion(successes: usize, n: usize) -> Option<Estimate> {
@@ -181,6 +198,7 @@ fn group(rows: &[&Row]) -> Group {
     };
     let each = |f: &dyn Fn(&crate::record::Summary) -> Option<f64>| {
         Estimate::of(&finished.iter().filter_map(|s| f(s)).collect::<Vec<_>>())
+            .map(Estimate::non_negative)
     };
     let days = |s: &crate::record::Summary| (s.sim_s / DAY_S).max(f64::MIN_POSITIVE);
     let survivors = finished
@@ -197,13 +215,15 @@ fn group(rows: &[&Row]) -> Group {
         "dock_episodes_per_day",
         each(&|s| Some(f64::from(s.dock_contacts) / days(s))),
     );
+    let fraction =
+        |f: &dyn Fn(&crate::record::Summary) -> Option<f64>| each(f).map(Estimate::fraction);
     put(
         "charging_fraction",
-        each(&|s| (s.sim_s > 0.0).then(|| s.charging_s / s.sim_s)),
+        fraction(&|s| (s.sim_s > 0.0).then(|| s.charging_s / s.sim_s)),
     );
     put("physiology_variance", each(&|s| s.physiology_variance));
-    put("coverage", each(&|s| Some(s.coverage)));
-    put("visit_entropy", each(&|s| Some(s.visit_entropy)));
+    put("coverage", fraction(&|s| Some(s.coverage)));
+    put("visit_entropy", fraction(&|s| Some(s.visit_entropy)));
     let probes: Vec<&[f32]> = rows
         .iter()
         .filter_map(|r| match &r.outcome {
@@ -211,7 +231,10 @@ fn group(rows: &[&Row]) -> Group {
             _ => None,
         })
         .collect();
-    put("history_divergence", Estimate::of(&divergences(&probes)));
+    put(
+        "history_divergence",
+        Estimate::of(&divergences(&probes)).map(Estimate::non_negative),
+    );
 
     let hours = finished.iter().map(|s| s.sim_s).fold(0.0, f64::max) / HOUR_S;
     let curve_bin_h = curve_bin_h(hours);
@@ -227,7 +250,7 @@ fn group(rows: &[&Row]) -> Group {
                     f64::from(n) * 24.0 / curve_bin_h as f64
                 })
                 .collect();
-            Estimate::of(&per_seed)
+            Estimate::of(&per_seed).map(Estimate::non_negative)
         })
         .collect();
     let survival_by_hour = (0..=hours.ceil() as usize)
@@ -318,12 +341,19 @@ pub fn merge(dirs: &[PathBuf], out_dir: &Path) -> Result<MergeOutcome, SweepErro
         source,
     })?;
     let json = serde_json::to_string_pretty(&table).unwrap_or_default() + "\n";
-    let outputs = [
+    let charts = charts(&table);
+    let mut outputs = vec![
         ("table.csv", csv(&table)),
         ("table.json", json),
         ("table.md", markdown(&table)),
-        ("report.html", html(&table)),
+        ("report.html", html(&table, &charts)),
     ];
+    // A chart that failed to draw is reported in the HTML, not as a file.
+    outputs.extend(
+        charts
+            .iter()
+            .filter_map(|(name, svg)| svg.as_ref().ok().map(|svg| (*name, svg.clone()))),
+    );
     let mut files = Vec::new();
     for (name, text) in outputs {
         let path = out_dir.join(name);
@@ -418,6 +448,48 @@ fn markdown(table: &Table) -> String {
     out
 }
 
+/// The learning and survival curves, as SVG file names and their text.
+fn charts(table: &Table) -> [(&'static str, Result<String, String>); 2] {
+    let learning: Vec<_> = table
+        .groups
+        .iter()
+        .map(|g| {
+            let bin_d = g.curve_bin_h as f64 / 24.0;
+            let centre = |b: usize| (b as f64 + 0.5) * bin_d;
+            let points = g.rescue_curve.iter().enumerate();
+            (label(g), points.map(|(b, e)| (centre(b), e.mean)).collect())
+        })
+        .collect();
+    let survival: Vec<_> = table
+        .groups
+        .iter()
+        .map(|g| {
+            let points = g.survival_by_hour.iter().enumerate();
+            (label(g), points.map(|(h, f)| (h as f64, *f)).collect())
+        })
+        .collect();
+    [
+        (
+            "learning-curves.svg",
+            curves_svg(
+                "Learning curves: rescues per simulated day, over the life",
+                "simulated days (bin centres)",
+                "rescues per day (mean over seeds)",
+                &learning,
+            ),
+        ),
+        (
+            "survival-curves.svg",
+            curves_svg(
+                "Survival: fraction of seeds without a brownout yet",
+                "simulated hours",
+                "fraction",
+                &survival,
+            ),
+        ),
+    ]
+}
+
 /// One line per group over an x axis, as an inline SVG.
 fn curves_svg(
     title: &str,
@@ -427,7 +499,8 @@ fn curves_svg(
 ) -> Result<String, String> {
     let e = |x: &dyn std::fmt::Display| x.to_string();
     let points = lines.iter().flat_map(|(_, p)| p);
-    let x_max = points.clone().map(|p| p.0).fold(1.0, f64::max);
+    let x_max = points.clone().map(|p| p.0).fold(0.0, f64::max) * 1.05;
+    let x_max = if x_max > 0.0 { x_max } else { 1.0 };
     let y_max = points.map(|p| p.1).fold(1.0, f64::max) * 1.05;
     let mut svg = String::new();
     {
@@ -457,7 +530,7 @@ fn curves_svg(
         }
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
+            .position(SeriesLabelPosition::LowerRight)
             .label_font(("sans-serif", 11))
             .background_style(WHITE.mix(0.85))
             .border_style(RGBColor(200, 200, 200))
@@ -468,7 +541,7 @@ fn curves_svg(
     Ok(strip_xml_decl(svg))
 }
 
-fn html(table: &Table) -> String {
+fn html(table: &Table, charts: &[(&str, Result<String, String>)]) -> String {
     let mut out = String::from(
         "<!DOCTYPE html>\n<html>\n<head>\n<meta charset=\"utf-8\">\n<title>sweep table</title>\n",
     );
@@ -503,42 +576,11 @@ fn html(table: &Table) -> String {
         out.push_str("</tr>\n");
     }
     out.push_str("</table>\n");
-    let learning: Vec<_> = table
-        .groups
-        .iter()
-        .map(|g| {
-            let bin_d = g.curve_bin_h as f64 / 24.0;
-            let centre = |b: usize| (b as f64 + 0.5) * bin_d;
-            let points = g.rescue_curve.iter().enumerate();
-            (label(g), points.map(|(b, e)| (centre(b), e.mean)).collect())
-        })
-        .collect();
-    let survival: Vec<_> = table
-        .groups
-        .iter()
-        .map(|g| {
-            let points = g.survival_by_hour.iter().enumerate();
-            (label(g), points.map(|(h, f)| (h as f64, *f)).collect())
-        })
-        .collect();
-    for chart in [
-        curves_svg(
-            "Learning curves: rescues per simulated day, over the life",
-            "simulated days (bin centres)",
-            "rescues per day (mean over seeds)",
-            &learning,
-        ),
-        curves_svg(
-            "Survival: fraction of seeds without a brownout yet",
-            "simulated hours",
-            "fraction",
-            &survival,
-        ),
-    ] {
+    for (_, chart) in charts {
         match chart {
-            Ok(svg) => out.push_str(&svg),
+            Ok(svg) => out.push_str(svg),
             Err(e) => {
-                let _ = writeln!(out, "<p class=\"fail\">chart failed: {}</p>", escape(&e));
+                let _ = writeln!(out, "<p class=\"fail\">chart failed: {}</p>", escape(e));
             }
         }
     }
@@ -570,6 +612,13 @@ mod tests {
         // s = 1, t(2) = 4.303: half-width 4.303 / sqrt(3).
         assert!((e.high - e.mean - 4.303 / 3f64.sqrt()).abs() < 1e-9);
         let wider = Estimate::of(&[0.0, 2.0, 4.0]).expect("samples");
+        assert!(
+            Estimate::of(&[0.0, 0.0, 9.0])
+                .expect("samples")
+                .non_negative()
+                .low
+                == 0.0
+        );
         assert!(wider.high - wider.low > e.high - e.low);
         assert!(Estimate::of(&[]).is_none());
         let p = Estimate::proportion(0, 5).expect("n > 0");
