@@ -14,7 +14,6 @@
 //! exit with [`exit::ENVIRONMENT`], a missing image with [`exit::BAD_INPUT`].
 
 use std::ffi::OsString;
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitStatus};
 
@@ -229,14 +228,7 @@ fn finish(result: Result<(), FlashError>) -> u8 {
     let Err(e) = result else {
         return exit::SUCCESS;
     };
-    let mut err = std::io::stderr().lock();
-    let _ = writeln!(err, "error: {e}");
-    let mut source = std::error::Error::source(&e);
-    while let Some(cause) = source {
-        let _ = writeln!(err, "caused by: {cause}");
-        source = cause.source();
-    }
-    let _ = writeln!(err, "hint: {}", e.hint());
+    super::report_error(&e, Some(&e.hint()));
     e.exit_code()
 }
 

@@ -40,21 +40,23 @@ pub fn main_with(argv: impl IntoIterator<Item = std::ffi::OsString>) -> u8 {
     match dispatch(args.command) {
         Ok(code) => code,
         Err(e) => {
-            report_error(&e);
+            report_error(&e, e.hint().as_deref());
             e.exit_code()
         }
     }
 }
 
-fn report_error(e: &RigError) {
+/// Prints an error as every rig command does: the error, its causes,
+/// then the hint.
+pub(crate) fn report_error(e: &dyn std::error::Error, hint: Option<&str>) {
     let mut err = std::io::stderr().lock();
     let _ = writeln!(err, "error: {e}");
-    let mut source = std::error::Error::source(e);
+    let mut source = e.source();
     while let Some(cause) = source {
         let _ = writeln!(err, "caused by: {cause}");
         source = cause.source();
     }
-    if let Some(hint) = e.hint() {
+    if let Some(hint) = hint {
         let _ = writeln!(err, "hint: {hint}");
     }
 }

@@ -24,7 +24,7 @@ pub mod design;
 pub mod output;
 pub mod run;
 
-use std::io::{IsTerminal, Write as _};
+use std::io::IsTerminal;
 use std::num::NonZeroUsize;
 use std::path::{Path, PathBuf};
 
@@ -274,15 +274,6 @@ pub fn main(args: &DockEnvelopeArgs) -> u8 {
     let Err(e) = envelope(args) else {
         return exit::SUCCESS;
     };
-    let mut err = std::io::stderr().lock();
-    let _ = writeln!(err, "error: {e}");
-    let mut source = std::error::Error::source(&e);
-    while let Some(cause) = source {
-        let _ = writeln!(err, "caused by: {cause}");
-        source = cause.source();
-    }
-    if let Some(hint) = e.hint() {
-        let _ = writeln!(err, "hint: {hint}");
-    }
+    crate::cli::report_error(&e, e.hint().as_deref());
     e.exit_code()
 }

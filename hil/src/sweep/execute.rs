@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use indicatif::ProgressBar;
 
 use super::SweepError;
 use super::file::{History, SweepFile};
@@ -87,7 +87,7 @@ pub fn sweep(sweep: &SweepFile, options: &SweepOptions) -> Result<SweepOutcome, 
         .filter_map(|j| j.scenario.as_ref().ok())
         .map(|s| run_ticks(s, sweep.history.as_ref()))
         .sum();
-    let bar = sweep_bar(options.progress, total_ticks);
+    let bar = crate::cli::progress::bar(options.progress, total_ticks);
     say(
         &bar,
         format!(
@@ -170,23 +170,6 @@ fn run_ticks(scenario: &Scenario, history: Option<&History>) -> u64 {
     let hz = f64::from(scenario.run.tick_hz);
     let probe_s = history.map_or(0.0, |h| h.probe_s);
     ((scenario.run.duration_s + probe_s) * hz).round() as u64
-}
-
-fn sweep_bar(enabled: bool, total_ticks: u64) -> ProgressBar {
-    let bar = ProgressBar::with_draw_target(
-        Some(total_ticks),
-        if enabled {
-            ProgressDrawTarget::stderr()
-        } else {
-            ProgressDrawTarget::hidden()
-        },
-    );
-    if let Ok(style) =
-        ProgressStyle::with_template("{bar:30} {percent:>3}% {msg} [{elapsed} elapsed, {eta} left]")
-    {
-        bar.set_style(style);
-    }
-    bar
 }
 
 /// An error and its causes on one line.
