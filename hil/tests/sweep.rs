@@ -146,6 +146,17 @@ fn a_resumed_sweep_skips_finished_runs_and_an_invalid_run_is_a_failed_row() {
         "the same run gives the same result"
     );
 
+    // A changed sweep file makes every row stale: all are done again.
+    let longer = dir.join("longer.toml");
+    let text = std::fs::read_to_string(dir.join("test.toml")).expect("sweep file");
+    std::fs::write(&longer, text.replace("duration_s = 20", "duration_s = 25")).expect("write");
+    let changed = SweepFile::load(&longer).expect("valid");
+    let redone = sweep::sweep(&changed, &options(&out, 2, shard)).expect("resume");
+    assert_eq!((redone.skipped, redone.stale), (0, 6), "{redone:?}");
+    assert_eq!(redone.finished + redone.failed.len(), 6);
+    let again = sweep::sweep(&changed, &options(&out, 2, shard)).expect("resume");
+    assert_eq!((again.skipped, again.stale), (6, 0));
+
     // The CLI merges the failures into the table rather than failing.
     let report = dir.join("report");
     let code = main_with(

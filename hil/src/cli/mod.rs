@@ -154,10 +154,11 @@ fn run_sweep(
         },
     )?;
     println!(
-        "sweep {}: {} runs in this shard: {} skipped (done before), {} finished, {} failed",
+        "sweep {}: {} runs in this shard: {} skipped (done before), {} redone (stale), {} finished, {} failed",
         sweep.name,
         outcome.planned,
         outcome.skipped,
+        outcome.stale,
         outcome.finished,
         outcome.failed.len()
     );

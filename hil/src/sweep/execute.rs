@@ -41,6 +41,8 @@ pub struct SweepOutcome {
     pub planned: usize,
     /// Runs skipped because their row was already there.
     pub skipped: usize,
+    /// Runs done again because their row was of another scenario.
+    pub stale: usize,
     /// Runs done now that finished.
     pub finished: usize,
     /// Runs done now that failed, with their ids.
@@ -70,13 +72,18 @@ pub fn sweep(sweep: &SweepFile, options: &SweepOptions) -> Result<SweepOutcome, 
         .iter()
         .filter(|r| options.shard.takes(r.index))
         .collect();
-    let mut skipped = 0;
+    let (mut skipped, mut stale) = (0, 0);
     let mut jobs = Vec::new();
     for run in &mine {
-        // A damaged row counts as missing: the run is done again.
-        if Row::read(&Row::path(&options.out_dir, &run.id)).is_ok() {
-            skipped += 1;
-            continue;
+        // A damaged row counts as missing, and a row of another scenario
+        // (the sweep file changed) as stale: the run is done again.
+        match Row::read(&Row::path(&options.out_dir, &run.id)) {
+            Ok(row) if row.scenario == run.scenario_toml => {
+                skipped += 1;
+                continue;
+            }
+            Ok(_) => stale += 1,
+            Err(_) => {}
         }
         let origin = format!("{} [{}]", sweep.scenario.display(), run.id);
         let scenario = Scenario::parse(&run.scenario_toml, &origin).map_err(|e| chain(&e));
@@ -91,7 +98,7 @@ pub fn sweep(sweep: &SweepFile, options: &SweepOptions) -> Result<SweepOutcome, 
     say(
         &bar,
         format!(
-            "sweep {}: {} runs in shard {}/{}, {skipped} already done, {} to do on {} jobs",
+            "sweep {}: {} runs in shard {}/{}, {skipped} already done, {} to do ({stale} stale: their scenario changed) on {} jobs",
             sweep.name,
             mine.len(),
             options.shard.index,
@@ -150,6 +157,7 @@ pub fn sweep(sweep: &SweepFile, options: &SweepOptions) -> Result<SweepOutcome, 
     Ok(SweepOutcome {
         planned: mine.len(),
         skipped,
+        stale,
         finished: finished.into_inner(),
         failed,
     })

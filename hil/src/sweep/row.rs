@@ -25,6 +25,9 @@ pub struct Row {
     pub axes: Vec<(String, String)>,
     /// Its seed.
     pub seed: u64,
+    /// The scenario it ran, as TOML: what makes the row repeatable, and
+    /// what a resumed sweep compares to tell a finished run from a stale one.
+    pub scenario: String,
     /// What happened.
     pub outcome: Outcome,
 }
@@ -67,6 +70,8 @@ struct RowFile {
     condition: String,
     axes: Vec<(String, String)>,
     seed: u64,
+    #[serde(default)]
+    scenario: String,
     status: Status,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     error: Option<String>,
@@ -88,6 +93,7 @@ impl From<Row> for RowFile {
             condition: r.condition,
             axes: r.axes,
             seed: r.seed,
+            scenario: r.scenario,
             status,
             error,
             summary,
@@ -115,6 +121,7 @@ impl TryFrom<RowFile> for Row {
             condition: f.condition,
             axes: f.axes,
             seed: f.seed,
+            scenario: f.scenario,
             outcome,
         })
     }
@@ -129,6 +136,7 @@ impl Row {
             condition: run.condition.clone(),
             axes: run.axes.clone(),
             seed: run.seed,
+            scenario: run.scenario_toml.clone(),
             outcome,
         }
     }
