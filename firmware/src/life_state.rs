@@ -21,7 +21,7 @@
 use crate::fixed_point::Fx;
 use crate::organism::Organism;
 use crate::organism::contingency_memory::Contingency;
-use crate::organism::coupling::MAX_COUPLINGS;
+use crate::organism::coupling::{MAX_COUPLINGS, VARIABLES};
 use crate::organism::eligibility_traces::{EligibilityTraces, TRACE_LEN, TraceEntry};
 use crate::organism::physiology::Physiology;
 use crate::organism::rng::Rng;
@@ -34,7 +34,7 @@ use serde::{Deserialize, Serialize};
 /// "EMLF", little-endian.
 pub const MAGIC: u32 = u32::from_le_bytes(*b"EMLF");
 /// Format version this build writes and reads.
-pub const VERSION: u16 = 1;
+pub const VERSION: u16 = 2;
 /// Bytes of the fixed header.
 pub const HEADER_LEN: usize = 28;
 /// Largest encoded record; the read window and the writers' scratch.
@@ -162,6 +162,9 @@ struct CoreRecord<const A: usize> {
     previous_action_code: u16,
     previous_context: u16,
     previous_total_drive: Fx,
+    previous_drives: [Fx; VARIABLES],
+    drive_trend: [Fx; VARIABLES],
+    previous_value: Fx,
     effort: (Fx, Fx),
     rng: Rng,
     trace_head: u8,
@@ -241,6 +244,9 @@ pub fn encode_record<'b, const S: usize, const A: usize, const C: usize>(
                 previous_action_code: life.previous_action_code,
                 previous_context: life.previous_context,
                 previous_total_drive: life.previous_total_drive,
+                previous_drives: life.previous_drives,
+                drive_trend: life.drive_trend,
+                previous_value: life.previous_value,
                 effort: life.effort,
                 rng: life.rng,
                 trace_head: head,
@@ -508,6 +514,9 @@ fn apply<const S: usize, const A: usize, const C: usize>(
         life.previous_action_code = core.previous_action_code;
         life.previous_context = core.previous_context;
         life.previous_total_drive = core.previous_total_drive;
+        life.previous_drives = core.previous_drives;
+        life.drive_trend = core.drive_trend;
+        life.previous_value = core.previous_value;
         life.effort = core.effort;
         life.rng = core.rng;
         for (i, m) in map.iter().enumerate().take(ns) {

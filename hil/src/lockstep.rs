@@ -357,8 +357,18 @@ pub fn run(
                 battery_v: truth.battery_v,
                 station_state: station_state(truth.station),
                 powered,
+                dock_distance_m: truth.dock_frame_position_m[0].hypot(truth.dock_frame_position_m[1]),
             },
         };
+        if powered && tick % u64::from(run.tick_hz) == 0 {
+            if let Some(health) = link.memory_health() {
+                let figures = crate::signals::MemoryFigures::from(health);
+                summary.observe_memory(figures);
+                if let Some(telemetry) = &mut telemetry {
+                    telemetry.memory(tick32, sim_s, &figures)?;
+                }
+            }
+        }
         if let Some(telemetry) = &mut telemetry {
             telemetry.tick(&record)?;
             telemetry.events(&events)?;

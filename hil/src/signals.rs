@@ -67,6 +67,9 @@ pub struct Truth {
     pub station_state: StationState,
     /// Whether the robot's electronics are powered.
     pub powered: bool,
+    /// Distance from the robot's centre to the dock's mouth frame origin, metres.
+    #[serde(default)]
+    pub dock_distance_m: f32,
 }
 
 /// One tick as observed.
@@ -88,6 +91,44 @@ pub struct TickRecord {
     pub fuzz: f32,
     /// Ground truth.
     pub truth: Truth,
+}
+
+/// The organism's memory health as observers read it (the firmware's
+/// `MemoryHealth` in plain numbers).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct MemoryFigures {
+    /// Ticks alive.
+    pub age_ticks: u32,
+    /// Contingencies at or above the live floor.
+    pub live_contingencies: u32,
+    /// Distinct contexts among them.
+    pub contexts: u32,
+    /// Live contingencies with positive drive credit.
+    pub credited: u32,
+    /// Live contingencies with negative drive credit.
+    pub discredited: u32,
+    /// Place cells in use.
+    pub place_cells: u32,
+    /// Visit entropy over the place cells, 0..1.
+    pub place_entropy: f64,
+    /// Highest minus lowest place value.
+    pub place_value_spread: f64,
+}
+
+impl From<emergent_firmware::organism::health::MemoryHealth> for MemoryFigures {
+    fn from(h: emergent_firmware::organism::health::MemoryHealth) -> Self {
+        let c = h.contingencies;
+        Self {
+            age_ticks: h.age,
+            live_contingencies: c.live.into(),
+            contexts: c.contexts.into(),
+            credited: c.credited.into(),
+            discredited: c.discredited.into(),
+            place_cells: h.places.into(),
+            place_entropy: h.place_entropy.to_num(),
+            place_value_spread: h.place_value_spread.to_num(),
+        }
+    }
 }
 
 /// Something that happened between ticks.

@@ -2,8 +2,10 @@
 //! physiology variable. This is body knowledge, so it lives with the board,
 //! never in the core; the core receives it as data.
 //!
-//! - energy ← `1 − (2/π)·atan2(I/1 A, Q)`, Q from the battery voltage over
-//!   3.3–4.15 V: charging current drives it to 1 with no "plugged" flag;
+//! - energy ← the stored charge, as the board's fuel gauge estimates it
+//!   from the battery voltage and current ([`FuelGauge`]: OCV at rest,
+//!   coulombs in between), so hunger follows the charge that is left and
+//!   feeding lasts as long as the charge takes;
 //! - safety ← −0.25 at each bumper onset, and an RC "pain" charge while the
 //!   battery current exceeds 0.9 A (motors stalled against a wall);
 //! - social ← the RF beacon's received power (some other emitter is near);
@@ -13,17 +15,24 @@
 
 use super::reference::{ReferenceBody, ReferenceBodyError, reference_body};
 use super::wiring::Reading;
-use crate::fixed_point::{Fx, ONE};
+use crate::fixed_point::Fx;
 use crate::organism::OrganismConfig;
-use crate::organism::coupling::{ChargeSource, Coupling, MAX_COUPLINGS, Transform, Variable};
+use crate::organism::coupling::{Coupling, FuelGauge, MAX_COUPLINGS, Transform, Variable};
 use heapless::Vec;
 
-/// Battery voltage meaning empty, mV.
-pub const EMPTY_MV: i16 = 3300;
-/// Battery voltage meaning full, mV.
-pub const FULL_MV: i16 = 4150;
-/// Current meaning `I_max` in the energy map, mA.
-pub const ENERGY_FULL_SCALE_MA: i16 = 1000;
+/// The reference cell's rating, mAh (a 1S 2 Ah pack).
+pub const CELL_CAPACITY_MAH: u32 = 2000;
+/// The tick rate the reference gauge counts coulombs at, Hz.
+pub const GAUGE_TICK_HZ: u32 = 20;
+/// The gauge's profile of a typical 1S LiPo: open-circuit mV at 0 %, 10 %,
+/// … 100 %. A generic datasheet curve, not the fitted cell's own.
+pub const GAUGE_OCV_MV: [i16; 11] = [
+    3000, 3470, 3620, 3700, 3750, 3800, 3860, 3940, 4030, 4110, 4200,
+];
+/// Internal resistance the gauge assumes (cell, protection FETs, wiring), mΩ.
+pub const GAUGE_INTERNAL_MILLIOHM: u16 = 100;
+/// Below this the cell is at rest: the logic alone draws about 60 mA, mA.
+pub const GAUGE_REST_MA: i16 = 100;
 /// Current above which the motors hurt, mA.
 pub const PAIN_THRESHOLD_MA: i16 = 900;
 
@@ -40,20 +49,20 @@ pub fn reference_couplings<const S: usize, const A: usize>(
     };
     let current = ch(Reading::BatteryMilliamps);
     let volts = ch(Reading::BatteryMillivolts);
-    add(current.zip(volts).map(|(current, channel)| {
+    add(current.zip(volts).map(|(current, voltage)| {
         Coupling::level(
             Variable::Energy,
-            Transform::ArcTangentEnergy {
+            Transform::FuelGauge(FuelGauge {
+                voltage,
                 current,
-                current_full_scale: ENERGY_FULL_SCALE_MA,
-                charge: ChargeSource::Channel {
-                    channel,
-                    empty: EMPTY_MV,
-                    full: FULL_MV,
-                },
-            },
+                capacity_ma_ticks: gauge_capacity(CELL_CAPACITY_MAH, GAUGE_TICK_HZ),
+                internal_milliohm: GAUGE_INTERNAL_MILLIOHM,
+                ocv_mv: GAUGE_OCV_MV,
+                rest_ma: GAUGE_REST_MA,
+                // Closes the gap to the voltage reading over ~30 s of rest.
+                rest_gain: Fx::lit("0.0017"),
+            }),
         )
-        .scaled(-ONE, ONE)
     }));
     add(ch(Reading::Bump(0)).map(|channel| {
         Coupling::impulse(
@@ -92,6 +101,22 @@ pub fn reference_couplings<const S: usize, const A: usize>(
         )
     }));
     rows
+}
+
+/// A cell of `capacity_mah` counted at `tick_hz`, in mA·ticks (saturating).
+pub fn gauge_capacity(capacity_mah: u32, tick_hz: u32) -> i32 {
+    let ma_ticks = u64::from(capacity_mah) * 3600 * u64::from(tick_hz);
+    ma_ticks.min(i32::MAX as u64) as i32
+}
+
+/// Programs every fuel gauge of `couplings` for a cell of `capacity_mah`
+/// counted at `tick_hz`: what a board's build does when its cell is chosen.
+pub fn fit_cell(couplings: &mut [Coupling], capacity_mah: u32, tick_hz: u32) {
+    for c in couplings {
+        if let Transform::FuelGauge(g) = &mut c.transform {
+            g.capacity_ma_ticks = gauge_capacity(capacity_mah, tick_hz).max(1);
+        }
+    }
 }
 
 /// The reference robot's whole configuration: body, couplings, default

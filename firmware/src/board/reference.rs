@@ -282,6 +282,12 @@ const SENSOR_SPECS: [SensorSpec; SENSORS] = [
     ),
 ];
 
+/// Where a motor's AR(1) baseline settles with no noise: 35 % of full
+/// duty, well above the gear motors' breakaway on the floor (at the former
+/// 12 % the robot spent most of its time stalled), so a sated robot wanders
+/// at a visible speed.
+pub const MOTOR_DRIFT: Fx = Fx::lit("0.35");
+
 /// A drive motor: a full reversal takes 20 ticks (about 1 s at 20 Hz),
 /// which spares the gearbox and the battery the stall-current spike a step
 /// would cause; the envelope stops 10 % short of full drive so a stalled
@@ -297,7 +303,7 @@ const fn motor(name: &'static str, n: u8) -> ActuatorSpec {
         safe_max: 900,
         energy_cost: Fx::lit("0.0002"),
         fatigue_cost: Fx::lit("0.0001"),
-        drift: Fx::lit("0.12"),
+        drift: MOTOR_DRIFT,
         output: Output::Motor(n),
     }
 }
@@ -401,7 +407,6 @@ pub fn current_full_scale_ma() -> Option<i32> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fixed_point::ratio;
 
     type Body = ReferenceBody<SENSORS, ACTUATORS>;
 
@@ -524,7 +529,7 @@ mod tests {
             match b.wiring.actuator(i) {
                 Some(Output::Motor(_)) => {
                     assert_eq!(a.kind, kinds::MOTOR);
-                    assert!((a.drift - ratio(12, 100)).abs() <= Fx::from_bits(1));
+                    assert_eq!(a.drift, MOTOR_DRIFT);
                     assert!(a.energy_cost > Fx::ZERO && a.energy_cost < Fx::lit("0.001"));
                 }
                 Some(Output::Led(_)) => {

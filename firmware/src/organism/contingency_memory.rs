@@ -10,8 +10,10 @@
 //! - Strength follows `s += LEARN·(1 − s)` on each observation and decays by
 //!   `(1 − DECAY)` per tick of age, applied lazily from the age since the
 //!   entry was last touched (a table of `(1 − DECAY)^(2^k)` makes that at
-//!   most 13 multiplies).
-//! - A full set evicts its weakest entry (oldest on ties).
+//!   most 20 multiplies).
+//! - A full set evicts its weakest entry (oldest on ties), where an entry's
+//!   weight for eviction is its strength plus its credit's magnitude: what
+//!   proved to matter, for good or ill, outlives what was merely seen.
 //!
 //! Invariants: at most `C` entries, ever; an observation touches at most
 //! `WAYS` entries; nothing here allocates or panics.
@@ -22,8 +24,10 @@ use serde::{Deserialize, Serialize};
 /// Entries per set.
 pub const WAYS: usize = 16;
 
-/// Ages at or beyond `2^DECAY_BITS` ticks have decayed to nothing.
-const DECAY_BITS: usize = 13;
+/// Ages at or beyond `2^DECAY_BITS` ticks (14.6 h at 20 Hz) have decayed
+/// to nothing: at the slowest decay (one Q16.16 step a tick) a strength
+/// is then below 1 %.
+const DECAY_BITS: usize = 20;
 
 /// What a contingency is about.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -109,6 +113,19 @@ impl DecayTable {
         }
         (s >> 16) as u16
     }
+}
+
+/// How the contingency table is doing (see [`ContingencyMemory::health`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ContingencyHealth {
+    /// Entries whose decayed strength is at least the live floor.
+    pub live: u16,
+    /// Distinct contexts among the live entries.
+    pub contexts: u16,
+    /// Live entries whose drive record is positive.
+    pub credited: u16,
+    /// Live entries whose drive record is negative.
+    pub discredited: u16,
 }
 
 /// What observing a contingency found.
@@ -203,9 +220,15 @@ impl<const C: usize> ContingencyMemory<C> {
                     slot: Some(i as u16),
                 };
             }
-            let weaker = victim.is_none_or(|(_, vs, vt)| s < vs || (s == vs && e.touched < vt));
+            let keep = if s == 0 {
+                0
+            } else {
+                s.saturating_add(e.credit.unsigned_abs().saturating_mul(2))
+            };
+            let weaker =
+                victim.is_none_or(|(_, vs, vt)| keep < vs || (keep == vs && e.touched < vt));
             if weaker {
-                victim = Some((i, s, e.touched));
+                victim = Some((i, keep, e.touched));
             }
         }
         let slot = match victim {
@@ -239,22 +262,48 @@ impl<const C: usize> ContingencyMemory<C> {
         e.credit = (next.to_bits() >> 2).clamp(i32::from(i16::MIN), i32::from(i16::MAX)) as i16;
     }
 
-    /// The action delta code whose contingencies in `context` carry the most
-    /// strength-weighted drive improvement, if any improved drives at all.
+    /// The action delta code whose contingency in `context` carries the
+    /// largest strength-weighted credit, with that signed score: positive
+    /// credit draws the action, negative credit pushes it away. `None` when
+    /// no entry of the context carries credit.
     pub fn best_action(&self, context: u16, now: u32, decay: &DecayTable) -> Option<(u16, Fx)> {
         let mut best: Option<(u16, Fx)> = None;
         for i in Self::set(context) {
             let e = &self.slots[i];
-            if e.key.context != context || e.credit <= 0 {
+            if e.key.context != context || e.credit == 0 {
                 continue;
             }
             let s = self.strength_at(i, now, decay);
             let score = Fx::from_bits(i32::from(s)) * e.credit();
-            if score > ZERO && best.is_none_or(|(_, b)| score > b) {
+            if score != ZERO && best.is_none_or(|(_, b)| score.abs() > b.abs()) {
                 best = Some((e.key.action, score));
             }
         }
         best
+    }
+
+    /// Figures of the table's health at age `now` (walks the whole table:
+    /// for reports and the board's statistics, never inside a tick).
+    pub fn health(&self, now: u32, decay: &DecayTable, live_floor: u16) -> ContingencyHealth {
+        let mut h = ContingencyHealth::default();
+        for set in self.slots.chunks(WAYS) {
+            for (k, e) in set.iter().enumerate() {
+                let s = decay.decayed(e.strength, now.wrapping_sub(e.touched), e.fast_fade);
+                if s < live_floor {
+                    continue;
+                }
+                h.live += 1;
+                h.credited += u16::from(e.credit > 0);
+                h.discredited += u16::from(e.credit < 0);
+                let seen_before = set[..k].iter().any(|o| {
+                    o.key.context == e.key.context
+                        && decay.decayed(o.strength, now.wrapping_sub(o.touched), o.fast_fade)
+                            >= live_floor
+                });
+                h.contexts += u16::from(!seen_before);
+            }
+        }
+        h
     }
 
     /// Entries with non-zero stored strength (walks the whole table: for

@@ -17,6 +17,16 @@
 //!   [0, 1], with the current `I` in signed counts (positive while
 //!   discharging) and the charge `Q` from a channel or a coulomb counter.
 //!   Charging drives `o` to 0 with no "plugged" flag.
+//! - `FuelGauge`: `o` = the stored charge as a fuel gauge chip estimates it:
+//!   at its first reading the level is read off the cell's open-circuit
+//!   voltage (the terminal voltage plus `I·R`, through the cell's OCV
+//!   table), then each tick counts coulombs (`q −= I·Δt / capacity`), and
+//!   while the current is below `rest_ma` the count is pulled toward the
+//!   voltage reading (`q += (q_ocv − q)·k_rest`), which resyncs it at rest
+//!   and when a charge tapers off. The estimate is life state: a snapshot
+//!   carries it across a brownout, and charge taken while the power was off
+//!   is counted wrong until the next rest resyncs it, as on a real board.
+//!   Its other errors are a real gauge's: the assumed `R` and the table.
 //!
 //! Invariant: evaluation reads only the channels a coupling names and its own
 //! state slot; it never panics on any counts (indices are checked when the
@@ -124,6 +134,81 @@ pub enum Transform {
         /// The charge estimate.
         charge: ChargeSource,
     },
+    /// The stored charge as a fuel gauge estimates it, 0..1.
+    FuelGauge(FuelGauge),
+}
+
+/// A modelled fuel gauge over a voltage and a current channel (see the
+/// module doc). Counts are the channels' raw counts: millivolts and
+/// milliamperes, current positive while discharging.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct FuelGauge {
+    /// The cell voltage channel, mV.
+    pub voltage: u8,
+    /// The cell current channel, mA, positive discharging.
+    pub current: u8,
+    /// Rated capacity in mA·ticks (mAh × 3600 × tick rate).
+    pub capacity_ma_ticks: i32,
+    /// Internal resistance the gauge assumes, mΩ.
+    pub internal_milliohm: u16,
+    /// Open-circuit voltage at 0 %, 10 %, … 100 % charge, mV, never falling.
+    pub ocv_mv: [i16; OCV_POINTS],
+    /// Below this current the cell counts as resting, mA.
+    pub rest_ma: i16,
+    /// Share of the gap to the voltage reading closed per resting tick.
+    pub rest_gain: Fx,
+}
+
+/// Points of a [`FuelGauge`]'s OCV table, 10 % apart.
+pub const OCV_POINTS: usize = 11;
+
+/// A gauge's state slot before its first reading: it reads the voltage then.
+const GAUGE_UNREAD: i32 = i32::MIN;
+
+/// The gauge's charge estimate is kept as Q2.30 in its state slot's bits:
+/// a tick's coulombs are far below one Q16.16 step.
+const GAUGE_ONE: i64 = 1 << 30;
+
+impl FuelGauge {
+    /// Charge fraction 0..1 (Q2.30) that the OCV table gives for `ocv_mv`.
+    fn level_at(&self, ocv_mv: i32) -> i64 {
+        let t = &self.ocv_mv;
+        if ocv_mv <= i32::from(t[0]) {
+            return 0;
+        }
+        for k in 1..OCV_POINTS {
+            let (lo, hi) = (i32::from(t[k - 1]), i32::from(t[k]));
+            if ocv_mv <= hi {
+                let within = if hi > lo {
+                    (i64::from(ocv_mv - lo) * GAUGE_ONE) / i64::from(hi - lo)
+                } else {
+                    GAUGE_ONE
+                };
+                return ((k as i64 - 1) * GAUGE_ONE + within) / (OCV_POINTS as i64 - 1);
+            }
+        }
+        GAUGE_ONE
+    }
+
+    /// One tick: updates the estimate in `state` and returns it as 0..1.
+    fn step(&self, counts: &[i16], state: &mut Fx) -> Fx {
+        let v = i32::from(counts[usize::from(self.voltage)]);
+        let i = i32::from(counts[usize::from(self.current)]);
+        let ocv = v + i * i32::from(self.internal_milliohm) / 1000;
+        let reading = self.level_at(ocv);
+        let mut q = if state.to_bits() == GAUGE_UNREAD {
+            reading
+        } else {
+            i64::from(state.to_bits())
+        };
+        q -= i64::from(i) * GAUGE_ONE / i64::from(self.capacity_ma_ticks.max(1));
+        if i.abs() < i32::from(self.rest_ma) {
+            q += ((reading - q) * i64::from(self.rest_gain.clamp(ZERO, ONE).to_bits())) >> 16;
+        }
+        let q = q.clamp(0, GAUGE_ONE);
+        *state = Fx::from_bits(q as i32);
+        Fx::from_bits((q >> 14) as i32)
+    }
 }
 
 /// How a coupling's contribution enters its variable.
@@ -164,6 +249,12 @@ pub enum CouplingError {
     },
     /// Modulation outside 0..1.
     BadModulation {
+        /// Row of the table.
+        row: u8,
+    },
+    /// A fuel gauge has no capacity, a falling OCV table or a negative
+    /// rest current.
+    BadGauge {
         /// Row of the table.
         row: u8,
     },
@@ -215,6 +306,7 @@ impl Coupling {
                 ChargeSource::Channel { channel, .. } => (current, Some(channel)),
                 ChargeSource::CoulombCount { .. } => (current, None),
             },
+            Transform::FuelGauge(g) => (g.voltage, Some(g.current)),
         };
         core::iter::once(a).chain(b)
     }
@@ -227,6 +319,12 @@ impl Coupling {
         }
         if self.modulation < ZERO || self.modulation > ONE {
             return Err(CouplingError::BadModulation { row });
+        }
+        if let Transform::FuelGauge(g) = &self.transform {
+            let falls = g.ocv_mv.windows(2).any(|w| w[1] < w[0]);
+            if g.capacity_ma_ticks <= 0 || falls || g.rest_ma < 0 {
+                return Err(CouplingError::BadGauge { row });
+            }
         }
         Ok(())
     }
@@ -246,6 +344,7 @@ impl Coupling {
                 charge: ChargeSource::CoulombCount { .. },
                 ..
             } => Fx::from_num(0.5),
+            Transform::FuelGauge(_) => Fx::from_bits(GAUGE_UNREAD),
             _ => ZERO,
         }
     }
@@ -308,6 +407,7 @@ impl Coupling {
                 };
                 unit(atan2(i, q) * Fx::FRAC_2_PI)
             }
+            Transform::FuelGauge(g) => g.step(counts, state),
         };
         if self.inhibited {
             return ZERO;
@@ -319,6 +419,99 @@ impl Coupling {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A 100 mAh cell counted at 20 Hz, 100 mΩ, a linear 3.0–4.0 V table.
+    fn gauge() -> Coupling {
+        let mut ocv_mv = [0i16; OCV_POINTS];
+        for (k, v) in ocv_mv.iter_mut().enumerate() {
+            *v = 3000 + 100 * k as i16;
+        }
+        Coupling::level(
+            Variable::Energy,
+            Transform::FuelGauge(FuelGauge {
+                voltage: 0,
+                current: 1,
+                capacity_ma_ticks: 100 * 3600 * 20,
+                internal_milliohm: 100,
+                ocv_mv,
+                rest_ma: 50,
+                rest_gain: Fx::from_num(0.01),
+            }),
+        )
+    }
+
+    fn gauge_tick(c: &Coupling, state: &mut Fx, mv: i16, ma: i16) -> f64 {
+        eval(c, &[ZERO; 2], &[ZERO; 2], &[mv, ma], state).to_num::<f64>()
+    }
+
+    #[test]
+    fn a_fuel_gauge_first_reads_the_open_circuit_voltage() {
+        // OCV = V + I·R: 3550 mV at 500 mA through 100 mΩ reads as 3600 mV.
+        let c = gauge();
+        let mut s = c.initial_state();
+        let level = gauge_tick(&c, &mut s, 3550, 500);
+        assert!((level - 0.6).abs() < 0.001, "{level}");
+    }
+
+    #[test]
+    fn a_fuel_gauge_counts_coulombs_under_load_whatever_the_voltage_says() {
+        // 100 mA for half an hour drains half of a 100 mAh cell; under load
+        // the voltage reading is not trusted, so a sagging voltage leaves
+        // the count alone.
+        let c = gauge();
+        let mut s = c.initial_state();
+        gauge_tick(&c, &mut s, 3800, 0); // 80 % at rest
+        let mut level = 0.0;
+        for _ in 0..(1800 * 20 - 1) {
+            level = gauge_tick(&c, &mut s, 3100, 100);
+        }
+        assert!((level - 0.3).abs() < 0.002, "{level}");
+    }
+
+    #[test]
+    fn a_fuel_gauge_resyncs_to_the_voltage_at_rest() {
+        // A count that drifted to 30 % meets a resting cell at 70 %: the gap
+        // closes by the rest gain each tick (1 − 0.99^500 ≈ 99 %).
+        let c = gauge();
+        let mut s = c.initial_state();
+        gauge_tick(&c, &mut s, 3300, 0);
+        let mut level = 0.0;
+        for _ in 0..500 {
+            level = gauge_tick(&c, &mut s, 3700, 0);
+        }
+        assert!((level - 0.7).abs() < 0.01, "{level}");
+    }
+
+    #[test]
+    fn charging_raises_the_gauge_as_long_as_charge_flows_not_in_one_step() {
+        // −200 mA into a 100 mAh cell adds 0.2 % per 3.6 s.
+        let c = gauge();
+        let mut s = c.initial_state();
+        let start = gauge_tick(&c, &mut s, 3300, 0);
+        let after_1_s = (0..20).map(|_| gauge_tick(&c, &mut s, 3500, -200)).last().unwrap_or(0.0);
+        let after_10_min = (0..12_000)
+            .map(|_| gauge_tick(&c, &mut s, 3500, -200))
+            .last()
+            .unwrap_or(0.0);
+        assert!(after_1_s - start < 0.001, "{start} → {after_1_s}");
+        let expected = start + 200.0 * 600.0 / 360_000.0;
+        assert!((after_10_min - expected).abs() < 0.003, "{after_10_min} vs {expected}");
+    }
+
+    #[test]
+    fn a_fuel_gauge_with_a_falling_table_or_no_capacity_is_refused() {
+        let mut c = gauge();
+        if let Transform::FuelGauge(g) = &mut c.transform {
+            g.ocv_mv[5] = 2000;
+        }
+        assert_eq!(c.validate(0, 2), Err(CouplingError::BadGauge { row: 0 }));
+        let mut c = gauge();
+        if let Transform::FuelGauge(g) = &mut c.transform {
+            g.capacity_ma_ticks = 0;
+        }
+        assert_eq!(c.validate(3, 2), Err(CouplingError::BadGauge { row: 3 }));
+        assert_eq!(gauge().validate(0, 2), Ok(()));
+    }
 
     fn eval(c: &Coupling, now: &[Fx], before: &[Fx], counts: &[i16], state: &mut Fx) -> Fx {
         c.contribution(now, before, counts, state, c.precomputed_gain())

@@ -7,9 +7,21 @@
 //!    this tick's sensor delta ([`contingency_memory`]), credit traced back
 //!    over recent contingencies ([`eligibility_traces`]), place values
 //!    propagated across transitions ([`spatial_memory`]);
-//! 5. act: per actuator, `a = clamp(ρ·a' + (1−ρ)·drift + fuzz·√(1−ρ²)·ε +
+//! 5. act: per actuator, `a = clamp(ρ·a' + (1−ρ)·drift + q·fuzz·√(1−ρ²)·ε +
 //!    contingency bias + spatial bias)`, then range, safety envelope and
-//!    rate limit.
+//!    rate limit. `q` is run-and-tumble: each drive keeps a trend (its
+//!    filtered improvement per tick); while the most improving drive
+//!    improves, `q` falls toward `1 − stay_quieting`, so the robot grows
+//!    quiet and its baseline (persistence toward the drift) holds its
+//!    course; while every drive worsens, `q` rises by up to `tumble_gain`.
+//!    It follows the best single drive, never the sum, which a novelty
+//!    spike would swamp.
+//!
+//! Credit is actor-critic: the TD error `δ = r + critic_weight·(V(here) −
+//! V(before))`, with `r` the drive improvement and `V` the place values of
+//! [`spatial_memory`], credits the traced contingencies every tick, so a
+//! move into a more valuable place is reinforced on the way, not only when
+//! the drive itself moves, and a move out of one is pushed away.
 //!
 //! What it must not know: what any channel means. It reads indices,
 //! descriptors and the coupling table; it never reads a channel name.
@@ -24,6 +36,7 @@ pub mod contingency_memory;
 pub mod coupling;
 pub mod drives;
 pub mod eligibility_traces;
+pub mod health;
 pub mod keys;
 pub mod params;
 pub mod physiology;
@@ -46,6 +59,10 @@ use spatial_memory::{SpatialMemory, TdParams};
 
 /// Default contingency capacity.
 pub const DEFAULT_CAPACITY: usize = 1024;
+
+/// Drive trends are kept in drive per tick times this: a charging cell
+/// moves the energy drive about one Q16.16 step per tick.
+pub const TREND_SCALE: i32 = 4096;
 
 /// Everything a run configures: the body, its couplings, the numbers, the
 /// switches and the seed. The serial link carries exactly this.
@@ -78,6 +95,8 @@ impl<const S: usize, const A: usize> OrganismConfig<S, A> {
                 masked_channels: 0,
                 randomised_channels: 0,
                 energy_decoupled: false,
+                no_trend_stay: false,
+                no_critic: false,
             },
             seed: 0,
         }
@@ -105,6 +124,9 @@ struct Derived<const S: usize> {
     innovation: Fx,
     place_gain: Fx,
     change_gain: Fx,
+    trend_gain: Fx,
+    /// Bit i set: channel i enters contingency keys.
+    keyed: u32,
 }
 
 impl<const S: usize> Derived<S> {
@@ -122,6 +144,8 @@ impl<const S: usize> Derived<S> {
             innovation: ZERO,
             place_gain: ZERO,
             change_gain: ZERO,
+            trend_gain: ZERO,
+            keyed: 0,
         }
     }
 
@@ -149,6 +173,14 @@ impl<const S: usize> Derived<S> {
             innovation: sqrt(ONE - rho * rho),
             place_gain: filter_gain(p.place_tau_ticks),
             change_gain: filter_gain(p.change_mean_tau_ticks),
+            trend_gain: filter_gain(p.trend_tau_ticks),
+            keyed: config
+                .schema
+                .sensors
+                .iter()
+                .enumerate()
+                .filter(|(_, c)| p.key_max_rate_hz == 0 || c.rate_hz <= p.key_max_rate_hz)
+                .fold(0, |m, (i, _)| m | 1 << i),
         }
     }
 }
@@ -176,6 +208,12 @@ pub struct Life<const S: usize, const A: usize, const C: usize> {
     pub previous_context: u16,
     /// Total drive last tick.
     pub previous_total_drive: Fx,
+    /// Each drive last tick.
+    pub previous_drives: [Fx; VARIABLES],
+    /// Each drive's trend: filtered improvement per tick × [`TREND_SCALE`].
+    pub drive_trend: [Fx; VARIABLES],
+    /// Place value of last tick's cell (the critic's last estimate).
+    pub previous_value: Fx,
     /// Energy and fatigue cost of last tick's action.
     pub effort: (Fx, Fx),
     /// The random stream.
@@ -202,6 +240,9 @@ impl<const S: usize, const A: usize, const C: usize> Life<S, A, C> {
             previous_action_code: 0,
             previous_context: 0,
             previous_total_drive: ZERO,
+            previous_drives: [ZERO; VARIABLES],
+            drive_trend: [ZERO; VARIABLES],
+            previous_value: ZERO,
             effort: (ZERO, ZERO),
             rng,
             memory: ContingencyMemory::new(),
@@ -226,6 +267,10 @@ pub struct TickTrace {
     pub contingency_bias: bool,
     /// Whether a spatial bias acted.
     pub spatial_bias: bool,
+    /// The run-and-tumble noise factor `q` used.
+    pub noise_factor: Fx,
+    /// The TD error that credited contingencies.
+    pub td_error: Fx,
 }
 
 /// The organism: configuration, derived constants, and its life.
@@ -271,6 +316,8 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
                 place_cell: 0,
                 contingency_bias: false,
                 spatial_bias: false,
+                noise_factor: ZERO,
+                td_error: ZERO,
             },
         }
     }
@@ -328,6 +375,12 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
     /// Ticks alive.
     pub fn age(&self) -> u32 {
         self.life.age
+    }
+
+    /// How its memories are doing now. Walks every table: for reports and
+    /// the board's statistics between ticks, never inside a tick.
+    pub fn memory_health(&self) -> health::MemoryHealth {
+        health::MemoryHealth::of(&self.life, &self.derived.decay)
     }
 
     /// One turn of the loop: a sensor frame in, an action frame out.
@@ -404,7 +457,7 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
         let mut moved = 0u32;
         for (i, (x, before)) in now[..n].iter().zip(&life.previous[..n]).enumerate() {
             let q = action_code::quantise(*x - *before, p.delta_deadband);
-            if q != 0 {
+            if q != 0 && d.keyed & (1 << i) != 0 {
                 sensor_delta.add(d.descriptor[i], i32::from(q));
                 moved |= 1 << i;
             }
@@ -447,12 +500,14 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
             ZERO
         };
 
-        // 5. Credit recent contingencies with the drive improvement.
-        if !frozen && life.age > 0 {
-            let full = p.credit_full_scale.max(Fx::DELTA);
-            let target = (improvement / full).clamp(-ONE, ONE);
-            life.traces
-                .credit(&mut life.memory, &d.traces, target, p.credit_rate);
+        // 5. Trends: each drive's filtered improvement per tick.
+        for (v, trend) in life.drive_trend.iter_mut().enumerate() {
+            let step = if life.age > 0 {
+                (life.previous_drives[v] - drives.values[v]).saturating_mul_int(TREND_SCALE)
+            } else {
+                ZERO
+            };
+            *trend += (step - *trend) * d.trend_gain;
         }
 
         // 6. Place.
@@ -490,15 +545,35 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
             &previous_action[..na],
             &td,
         );
+
+        // Credit recent contingencies with the TD error: the drive
+        // improvement plus the critic's value change.
+        let value = life.spatial.cells[usize::from(cell)].value;
+        let critic = if ab.no_critic || life.age == 0 {
+            ZERO
+        } else {
+            (value - life.previous_value) * p.critic_weight
+        };
+        let full = p.credit_full_scale.max(Fx::DELTA);
+        let td_error = (improvement.saturating_add(critic) / full).clamp(-ONE, ONE);
+        if !frozen && life.age > 0 {
+            life.traces
+                .credit(&mut life.memory, &d.traces, td_error, p.credit_rate);
+        }
         let dominant = drives.dominant().map_or(0, |v| v as u32 + 1);
         let context = keys::mix32(place_key ^ (dominant << 28)) as u16;
 
         // 7. Act.
         let fuzz = drives.fuzz(p.noise_floor, p.noise_ceiling);
+        let noise_factor = if ab.no_trend_stay {
+            ONE
+        } else {
+            run_and_tumble(&life.drive_trend, p)
+        };
         let noise = if ab.no_noise {
             ZERO
         } else {
-            fuzz * d.innovation
+            fuzz * d.innovation * noise_factor
         };
         let rho = p.persistence.clamp(ZERO, ONE);
         let contingency = life.memory.best_action(context, life.age, &d.decay);
@@ -510,8 +585,10 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
         for (i, ch) in cfg.schema.actuators.iter().enumerate() {
             let before = previous_action[i];
             let mut a = rho * before + (ONE - rho) * ch.drift + noise * life.rng.gaussian();
-            if let Some((code, _)) = contingency {
-                a += action_code::direction(code, i) * p.contingency_bias;
+            if let Some((code, score)) = contingency {
+                // Negative credit pushes the action away.
+                let away = if score < ZERO { -ONE } else { ONE };
+                a += action_code::direction(code, i) * p.contingency_bias * away;
             }
             if let Some((code, _)) = spatial {
                 a += action_code::direction(code, i) * p.spatial_bias * gate;
@@ -536,6 +613,8 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
         life.previous_action_code = action_code::encode(code_signs[..na].iter().copied());
         life.previous_context = context;
         life.previous_total_drive = total;
+        life.previous_drives = drives.values;
+        life.previous_value = value;
         life.effort = effort;
         life.age = life.age.wrapping_add(1);
         self.last = TickTrace {
@@ -545,8 +624,23 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
             place_cell: cell,
             contingency_bias: contingency.is_some(),
             spatial_bias: spatial.is_some(),
+            noise_factor,
+            td_error,
         };
         out
+    }
+}
+
+/// Run-and-tumble: the noise factor from the drives' trends. The most
+/// improving drive quiets the noise; only when every drive worsens does it
+/// grow.
+fn run_and_tumble(trend: &[Fx; VARIABLES], p: &OrganismParams) -> Fx {
+    let full = p.trend_full_scale.max(Fx::DELTA);
+    let best = trend.iter().copied().fold(Fx::MIN, Fx::max);
+    if best > ZERO {
+        ONE - p.stay_quieting.clamp(ZERO, ONE) * unit(best / full)
+    } else {
+        ONE + p.tumble_gain.max(ZERO) * unit(-best / full)
     }
 }
 
@@ -701,6 +795,44 @@ pub(crate) mod tests {
         for c in last.counts {
             assert!((0..=310).contains(&c) && c > 50, "{:?}", last.counts);
         }
+    }
+
+    #[test]
+    fn an_improving_drive_quiets_the_noise_and_worsening_everywhere_raises_it() {
+        let p = OrganismParams::DEFAULT;
+        let full = p.trend_full_scale;
+        let mut trend = [ZERO; VARIABLES];
+        assert_eq!(run_and_tumble(&trend, &p), ONE, "no trend, plain noise");
+        // One drive improving fully, another worsening (a novelty spike):
+        // the best single drive decides, not the sum.
+        trend[0] = full;
+        trend[4] = -full * 3;
+        assert_eq!(run_and_tumble(&trend, &p), ONE - p.stay_quieting);
+        let worse = [-full; VARIABLES];
+        assert_eq!(run_and_tumble(&worse, &p), ONE + p.tumble_gain);
+    }
+
+    #[test]
+    fn a_feeding_robot_grows_quiet_and_the_switch_turns_that_off() {
+        // A drive that keeps improving tick after tick (here the newborn's
+        // novelty wearing off as the world repeats) lowers the noise
+        // factor well below 1.
+        let run = |no_trend_stay: bool| {
+            let mut cfg = small_config(9);
+            cfg.ablations.no_trend_stay = no_trend_stay;
+            let mut o = Small::new();
+            o.configure(&cfg).unwrap();
+            let mut f = frame(0);
+            for t in 0..400 {
+                f.tick = t;
+                f.counts[1] = 3400 + (t / 2) as i16; // the voltage climbs
+                f.counts[0] = 0;
+                o.tick(&f);
+            }
+            o.last_tick().noise_factor
+        };
+        assert!(run(false) < Fx::lit("0.5"), "{}", run(false));
+        assert_eq!(run(true), ONE);
     }
 
     #[test]

@@ -85,6 +85,23 @@ pub struct OrganismParams {
     pub spatial_bias: Fx,
     /// Mean normalised command below which a dwell's action quantises to 0.
     pub action_deadband: Fx,
+    /// Time constant of each drive's trend (its improvement per tick).
+    pub trend_tau_ticks: Fx,
+    /// Trend, in drive per tick × [`super::TREND_SCALE`], that counts as
+    /// fully improving (or, negated, fully worsening).
+    pub trend_full_scale: Fx,
+    /// Share of the noise a fully improving drive takes away: the robot
+    /// grows quiet and its baseline holds it on course (run-and-tumble).
+    pub stay_quieting: Fx,
+    /// Extra noise, as a share, when every drive is worsening (tumble).
+    pub tumble_gain: Fx,
+    /// Channels updating faster than this are left out of contingency
+    /// keys, so fast noisy channels do not make every observation new
+    /// (0 keys every channel).
+    pub key_max_rate_hz: u8,
+    /// Weight of the critic's value change in the TD error that credits
+    /// contingencies, per unit of place value.
+    pub critic_weight: Fx,
 }
 
 impl OrganismParams {
@@ -123,7 +140,9 @@ impl OrganismParams {
         social_decay: Fx::lit("0.0005"),
         delta_deadband: Fx::lit("0.01"),
         learn: Fx::lit("0.1"),
-        decay: Fx::lit("0.005"),
+        // One Q16.16 step: strength halves in about 38 minutes alive, so
+        // what a life learns lasts hours (the study's 0.005 forgot in 7 s).
+        decay: Fx::lit("0.0000153"),
         unmatched_decay_factor: 4,
         credit_rate: Fx::lit("0.1"),
         credit_full_scale: Fx::lit("0.01"),
@@ -134,6 +153,12 @@ impl OrganismParams {
         td_gamma: Fx::lit("0.9"),
         spatial_bias: Fx::lit("0.004"),
         action_deadband: Fx::lit("0.05"),
+        trend_tau_ticks: Fx::lit("100"),
+        trend_full_scale: Fx::lit("0.05"),
+        stay_quieting: Fx::lit("0.9"),
+        tumble_gain: Fx::lit("0.5"),
+        key_max_rate_hz: 20,
+        critic_weight: Fx::lit("0.1"),
     };
 }
 
@@ -160,4 +185,9 @@ pub struct Ablations {
     pub randomised_channels: u32,
     /// Couplings into energy are ignored.
     pub energy_decoupled: bool,
+    /// Noise ignores the drives' trends: no staying while it gets better.
+    pub no_trend_stay: bool,
+    /// Contingencies are credited by the raw drive change alone, with no
+    /// critic (place values) in the TD error.
+    pub no_critic: bool,
 }

@@ -13,7 +13,7 @@
 //! the bound is reached by some value (the tests encode it).
 
 use crate::organism::action_code::MAX_CODED_ACTUATORS;
-use crate::organism::coupling::{MAX_COUPLINGS, VARIABLES};
+use crate::organism::coupling::{MAX_COUPLINGS, OCV_POINTS, VARIABLES};
 use crate::schema::NAME_LEN;
 
 /// Payload bytes carried by one [`super::TransferChunk`].
@@ -112,16 +112,18 @@ const SENSOR_CHANNEL_MAX_LEN: usize =
     varint_len(NAME_LEN) + NAME_LEN + U16 + 2 * I16 + U8 + I16 + U8;
 const ACTUATOR_CHANNEL_MAX_LEN: usize = varint_len(NAME_LEN) + NAME_LEN + U16 + 5 * I16 + 3 * FX;
 // target, mode, transform (Pain: tag, channel, 2 Fx; ArcTangentEnergy: tag,
-// channel, i16, ChargeSource::Channel tag, channel, 2 i16), gain, offset,
+// channel, i16, ChargeSource::Channel tag, channel, 2 i16; FuelGauge: tag,
+// 2 channels, i32 capacity, u16, the OCV table, i16, Fx), gain, offset,
 // inhibited, modulation.
 const TRANSFORM_MAX_LEN: usize = max(
-    TAG + U8 + 2 * FX,
-    TAG + U8 + I16 + TAG + max(U8 + 2 * I16, U32),
+    max(TAG + U8 + 2 * FX, TAG + U8 + I16 + TAG + max(U8 + 2 * I16, U32)),
+    TAG + 2 * U8 + U32 + U16 + OCV_POINTS * I16 + I16 + FX,
 );
 const COUPLING_MAX_LEN: usize = TAG + TAG + TRANSFORM_MAX_LEN + FX + FX + U8 + FX;
-// bands, level time constants, 24 scalar numbers and one u8.
-const PARAMS_MAX_LEN: usize = 2 * VARIABLES * FX + VARIABLES * FX + 24 * FX + U8;
-const ABLATIONS_MAX_LEN: usize = 4 * U8 + 2 * U32 + U8;
+// bands, level time constants, 29 scalar numbers and two u8.
+const PARAMS_MAX_LEN: usize = 2 * VARIABLES * FX + VARIABLES * FX + 29 * FX + 2 * U8;
+// four switches, two channel masks, three switches.
+const ABLATIONS_MAX_LEN: usize = 4 * U8 + 2 * U32 + 3 * U8;
 
 /// The canonical configuration encoding ([`super::encode_config`]) of a
 /// body with `sensors` and `actuators` channels and a full coupling table.

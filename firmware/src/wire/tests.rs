@@ -9,7 +9,9 @@ use crate::board::couplings::reference_config;
 use crate::board::reference::{ACTUATORS, SENSORS};
 use crate::fixed_point::Fx;
 use crate::organism::OrganismConfig;
-use crate::organism::coupling::{ChargeSource, Coupling, MAX_COUPLINGS, Mode, Transform, Variable};
+use crate::organism::coupling::{
+    Coupling, FuelGauge, MAX_COUPLINGS, Mode, OCV_POINTS, Transform, Variable,
+};
 use crate::organism::params::{Ablations, Band, OrganismParams};
 use crate::schema::{ActuatorChannel, ChannelKind, ChannelName, SensorChannel};
 use heapless::{String, Vec};
@@ -265,15 +267,15 @@ fn worst_config() -> OrganismConfig<S, A> {
             .push(Coupling {
                 target: Variable::Social,
                 mode: Mode::Impulse,
-                transform: Transform::ArcTangentEnergy {
+                transform: Transform::FuelGauge(FuelGauge {
+                    voltage: u8::MAX,
                     current: u8::MAX,
-                    current_full_scale: i16::MIN,
-                    charge: ChargeSource::Channel {
-                        channel: u8::MAX,
-                        empty: i16::MIN,
-                        full: i16::MIN,
-                    },
-                },
+                    capacity_ma_ticks: i32::MIN,
+                    internal_milliohm: u16::MAX,
+                    ocv_mv: [i16::MIN; OCV_POINTS],
+                    rest_ma: i16::MIN,
+                    rest_gain: low,
+                }),
                 gain: low,
                 offset: low,
                 inhibited: true,
@@ -310,6 +312,12 @@ fn worst_config() -> OrganismConfig<S, A> {
         td_gamma: low,
         spatial_bias: low,
         action_deadband: low,
+        trend_tau_ticks: low,
+        trend_full_scale: low,
+        stay_quieting: low,
+        tumble_gain: low,
+        key_max_rate_hz: u8::MAX,
+        critic_weight: low,
     };
     c.ablations = Ablations {
         no_noise: true,
@@ -319,6 +327,8 @@ fn worst_config() -> OrganismConfig<S, A> {
         masked_channels: u32::MAX,
         randomised_channels: u32::MAX,
         energy_decoupled: true,
+        no_trend_stay: true,
+        no_critic: true,
     };
     c.seed = u64::MAX;
     c

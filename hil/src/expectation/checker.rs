@@ -485,6 +485,7 @@ mod tests {
                 battery_v: 3.7,
                 station_state: StationState::Idle,
                 powered: true,
+                dock_distance_m: 1.0,
             },
         }
     }

@@ -137,4 +137,11 @@ pub trait Link {
     fn take_board_logs(&mut self) -> Vec<crate::signals::BoardLog> {
         Vec::new()
     }
+
+    /// How the organism's memory is doing, asked between ticks (the rig
+    /// asks about once a simulated second); `None` where the backend cannot
+    /// tell (a comparator has no memory).
+    fn memory_health(&mut self) -> Option<emergent_firmware::organism::health::MemoryHealth> {
+        None
+    }
 }

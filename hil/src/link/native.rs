@@ -119,6 +119,10 @@ impl Link for NativeLink {
         })
     }
 
+    fn memory_health(&mut self) -> Option<emergent_firmware::organism::health::MemoryHealth> {
+        self.powered.then(|| self.organism.memory_health())
+    }
+
     fn power_off(&mut self) {
         self.powered = false;
         self.flash.power_off();

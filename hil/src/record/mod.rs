@@ -31,6 +31,7 @@ mod decimate;
 mod error;
 pub mod junit;
 pub mod report;
+pub mod storyline;
 pub mod summary;
 pub mod telemetry;
 

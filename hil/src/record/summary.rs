@@ -9,8 +9,9 @@
 //! measures time; it is handed numbers.
 //!
 //! Invariants:
-//! - memory is constant: counters, a few previous values and a fixed
-//!   log-bucketed histogram of tick durations (never the samples);
+//! - memory does not grow with the ticks: counters, a few previous values,
+//!   a fixed log-bucketed histogram of tick durations (never the samples),
+//!   and the [`super::storyline`] figures (a number per seating);
 //! - every number in a finished [`Summary`] is finite, so `summary.json`
 //!   always parses back to an equal [`Summary`];
 //! - everything but `wall_s`, `real_time_factor` and `tick_ns` is a function
@@ -21,7 +22,8 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use super::RecordError;
-use crate::signals::{Event, EventKind, TickRecord};
+use super::storyline::{Storyline, StorylineTracker};
+use crate::signals::{Event, EventKind, MemoryFigures, TickRecord};
 
 /// Charge current above which the robot counts as charging: above pin
 /// leakage and sensor noise, far below any real charge current.
@@ -122,11 +124,18 @@ pub struct Summary {
     pub expectations: Vec<ExpectationResult>,
     /// Wall-clock tick durations.
     pub tick_ns: TickNs,
+    /// Whether the storyline shows: hunger, feeding, self-docks.
+    #[serde(flatten)]
+    pub storyline: Storyline,
+    /// The organism's memory health as of the end of the run; `None` where
+    /// the link cannot tell.
+    #[serde(default)]
+    pub memory: Option<MemoryFigures>,
 }
 
 impl Summary {
     /// Names [`Self::field`] answers, for error messages listing valid names.
-    pub const FIELDS: [&'static str; 19] = [
+    pub const FIELDS: [&'static str; 36] = [
         "ticks",
         "sim_s",
         "wall_s",
@@ -146,6 +155,23 @@ impl Summary {
         "clamped_inputs",
         "tick_ns.p50",
         "tick_ns.max",
+        "self_docks",
+        "self_docks_hungry",
+        "self_docks_per_alive_h",
+        "self_dock_rate_gain_per_h",
+        "docking_episodes",
+        "seated_s_median",
+        "seated_s_p90",
+        "seated_s_median_hungry",
+        "full_to_leave_s_median",
+        "hunger_onset_soc",
+        "hungry_fraction",
+        "stall_fraction",
+        "rescue_rate_drop_per_day",
+        "memory.live_contingencies",
+        "memory.contexts",
+        "memory.place_cells",
+        "memory.place_value_spread",
     ];
 
     /// A numeric field by name (see [`Self::FIELDS`]), for `summary.<field>`
@@ -173,6 +199,23 @@ impl Summary {
             "clamped_inputs" => self.clamped_inputs as f64,
             "tick_ns.p50" => self.tick_ns.p50 as f64,
             "tick_ns.max" => self.tick_ns.max as f64,
+            "self_docks" => f64::from(self.storyline.self_docks),
+            "self_docks_hungry" => f64::from(self.storyline.self_docks_hungry),
+            "self_docks_per_alive_h" => self.storyline.self_docks_per_alive_h,
+            "self_dock_rate_gain_per_h" => self.storyline.self_dock_rate_gain_per_h,
+            "docking_episodes" => f64::from(self.storyline.docking_episodes),
+            "seated_s_median" => self.storyline.seated_s_median,
+            "seated_s_p90" => self.storyline.seated_s_p90,
+            "seated_s_median_hungry" => self.storyline.seated_s_median_hungry,
+            "full_to_leave_s_median" => return self.storyline.full_to_leave_s_median,
+            "hunger_onset_soc" => return self.storyline.hunger_onset_soc,
+            "hungry_fraction" => self.storyline.hungry_fraction,
+            "stall_fraction" => self.storyline.stall_fraction,
+            "rescue_rate_drop_per_day" => self.storyline.rescue_rate_drop_per_day,
+            "memory.live_contingencies" => f64::from(self.memory?.live_contingencies),
+            "memory.contexts" => f64::from(self.memory?.contexts),
+            "memory.place_cells" => f64::from(self.memory?.place_cells),
+            "memory.place_value_spread" => self.memory?.place_value_spread,
             _ => return None,
         })
     }
@@ -389,6 +432,8 @@ pub struct SummaryBuilder {
     visits: VisitGrid,
     physiology: [Welford; 7],
     tick_ns: LogHistogram,
+    storyline: StorylineTracker,
+    memory: Option<MemoryFigures>,
 }
 
 impl SummaryBuilder {
@@ -417,6 +462,8 @@ impl SummaryBuilder {
             visits: VisitGrid::new(arena_m),
             physiology: [Welford::default(); 7],
             tick_ns: LogHistogram::new(),
+            storyline: StorylineTracker::new(),
+            memory: None,
         }
     }
 
@@ -484,6 +531,12 @@ impl SummaryBuilder {
             self.visits.visit(x, y);
         }
         self.tick_ns.record(tick_ns);
+        self.storyline.observe(r, events, self.tick_hz);
+    }
+
+    /// Takes in the organism's memory health, as the loop last asked it.
+    pub fn observe_memory(&mut self, m: MemoryFigures) {
+        self.memory = Some(m);
     }
 
     /// The summary, with what only the loop knows.
@@ -547,6 +600,8 @@ impl SummaryBuilder {
                 p50: self.tick_ns.quantile(0.5),
                 max: self.tick_ns.max,
             },
+            storyline: self.storyline.finish(sim_s),
+            memory: self.memory,
         }
     }
 }

@@ -45,7 +45,7 @@ use serde::{Deserialize, Serialize, Serializer};
 use serde_json::json;
 
 use super::RecordError;
-use crate::signals::{Event, StationState, TickRecord, VARIABLES};
+use crate::signals::{Event, MemoryFigures, StationState, TickRecord, VARIABLES};
 
 /// What a run was: everything besides the ticks that a replay or a report
 /// needs, written as MCAP metadata.
@@ -110,10 +110,11 @@ enum Topic {
     Station,
     Events,
     Frames,
+    Organism,
 }
 
 impl Topic {
-    const ALL: [Topic; 11] = [
+    const ALL: [Topic; 12] = [
         Topic::Sensors,
         Topic::Actions,
         Topic::Physiology,
@@ -125,6 +126,7 @@ impl Topic {
         Topic::Station,
         Topic::Events,
         Topic::Frames,
+        Topic::Organism,
     ];
 
     fn name(self) -> &'static str {
@@ -140,6 +142,7 @@ impl Topic {
             Topic::Station => "/station",
             Topic::Events => "/events",
             Topic::Frames => "/frames",
+            Topic::Organism => "/organism",
         }
     }
 
@@ -157,6 +160,7 @@ impl Topic {
             Topic::Station => "emergent.StationState",
             Topic::Events => "emergent.Event",
             Topic::Frames => "emergent.Frame",
+            Topic::Organism => "emergent.MemoryHealth",
         }
     }
 
@@ -211,6 +215,12 @@ impl Topic {
                 "tick": int, "powered": boolean,
                 "sensors": {"type": "array", "items": int},
                 "actions": {"type": "array", "items": int}
+            })),
+            Topic::Organism => object(json!({
+                "tick": int, "sim_s": num, "age_ticks": int,
+                "live_contingencies": int, "contexts": int,
+                "credited": int, "discredited": int, "place_cells": int,
+                "place_entropy": num, "place_value_spread": num
             })),
         }
     }
@@ -556,6 +566,27 @@ impl TelemetryWriter {
             actions: &r.actions,
         };
         sink.put(Topic::Frames, tick, &frame)
+    }
+
+    /// Records the organism's memory health on `/organism` (the rig asks
+    /// for it about once a simulated second).
+    pub fn memory(&mut self, tick: u32, sim_s: f64, m: &MemoryFigures) -> Result<(), RecordError> {
+        #[derive(Serialize)]
+        struct MemoryMsg<'a> {
+            tick: u32,
+            sim_s: f64,
+            #[serde(flatten)]
+            figures: &'a MemoryFigures,
+        }
+        self.sink.put(
+            Topic::Organism,
+            tick,
+            &MemoryMsg {
+                tick,
+                sim_s,
+                figures: m,
+            },
+        )
     }
 
     /// Records events (power, dock, collisions, rescues, perturbations) on

@@ -17,7 +17,7 @@
 use emergent_firmware::board::couplings::reference_couplings;
 use emergent_firmware::board::reference::{ACTUATORS, ReferenceBody, SENSORS, reference_body};
 use emergent_firmware::board::wiring::BoardWiring;
-use emergent_firmware::organism::coupling::{ChargeSource, Coupling, Transform};
+use emergent_firmware::organism::coupling::{FuelGauge, ChargeSource, Coupling, Transform};
 use emergent_firmware::schema::BodySchema;
 use serde::Deserialize;
 
@@ -318,6 +318,11 @@ pub(crate) fn remap(c: &Coupling, map: &dyn Fn(u8) -> Option<u8>) -> Option<Coup
                 other @ ChargeSource::CoulombCount { .. } => other,
             },
         },
+        Transform::FuelGauge(g) => Transform::FuelGauge(FuelGauge {
+            voltage: map(g.voltage)?,
+            current: map(g.current)?,
+            ..g
+        }),
     };
     Some(Coupling { transform, ..*c })
 }

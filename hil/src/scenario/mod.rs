@@ -433,6 +433,14 @@ impl Scenario {
                 })
             })?;
         }
+        // The board is built for the cell it carries: its gauge is
+        // programmed with the cell's rated capacity and the tick rate, as
+        // a designer sets them (a rating, not the cell's state).
+        emergent_firmware::board::couplings::fit_cell(
+            &mut config.couplings,
+            (f64::from(self.world.power.capacity_ah) * 1000.0).round() as u32,
+            self.run.tick_hz,
+        );
         config.schema = chosen.schema;
         config.params = self.organism.params.clone();
         config.ablations = self.organism.ablations;

@@ -74,6 +74,10 @@ struct RawAblations {
     #[serde(default)]
     energy_decoupled: bool,
     #[serde(default)]
+    no_trend_stay: bool,
+    #[serde(default)]
+    no_critic: bool,
+    #[serde(default)]
     forget_at_brownout: bool,
     #[serde(default)]
     masked_channels: Vec<String>,
@@ -105,7 +109,7 @@ macro_rules! params {
     };
 }
 
-const PARAMS: [Param; 24] = params![
+const PARAMS: [Param; 29] = params![
     persistence: FRACTION,
     noise_floor: FRACTION,
     noise_ceiling: FRACTION,
@@ -130,6 +134,11 @@ const PARAMS: [Param; 24] = params![
     td_gamma: FRACTION,
     spatial_bias: FRACTION,
     action_deadband: FRACTION,
+    trend_tau_ticks: TAU,
+    trend_full_scale: (0.0001, 100.0),
+    stay_quieting: FRACTION,
+    tumble_gain: (0.0, 4.0),
+    critic_weight: (0.0, 100.0),
 ];
 
 /// Keys `[organism.params]` accepts, for messages.
@@ -337,6 +346,8 @@ impl RawOrganism {
                     sensors,
                 )?,
                 energy_decoupled: a.energy_decoupled,
+                no_trend_stay: a.no_trend_stay,
+                no_critic: a.no_critic,
             },
             forget_at_brownout: a.forget_at_brownout,
         })

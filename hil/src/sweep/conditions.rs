@@ -24,7 +24,7 @@ impl Condition {
 
 /// The built-in conditions: name, what they change, and why the row is
 /// in the table.
-const TABLE: [(&str, &str, &str); 11] = [
+const TABLE: [(&str, &str, &str); 15] = [
     ("full", "", "the organism as built"),
     (
         "no-noise",
@@ -60,6 +60,26 @@ const TABLE: [(&str, &str, &str); 11] = [
         "energy-decoupled",
         "organism.ablations.energy_decoupled = true",
         "the battery does not reach the energy variable",
+    ),
+    (
+        "no-biases",
+        "organism.params.contingency_bias = 0.0\norganism.params.spatial_bias = 0.0",
+        "learning may go on but never steers: contingency and spatial biases off",
+    ),
+    (
+        "no-trend-stay",
+        "organism.ablations.no_trend_stay = true",
+        "noise ignores the drives' trends: no staying while it gets better",
+    ),
+    (
+        "no-critic",
+        "organism.ablations.no_critic = true",
+        "contingencies credited by the raw drive change, no place-value critic",
+    ),
+    (
+        "lures-masked",
+        "organism.ablations.masked_channels = [\"rf_rssi\", \"light_l\", \"light_r\"]",
+        "the dock's lures (RF, light) read mid-range: no gradient to follow",
     ),
     (
         "forget-at-brownout",

@@ -64,6 +64,7 @@ pub fn record(i: u32, docked: &[std::ops::Range<u32>], off: &std::ops::Range<u32
                 StationState::Idle
             },
             powered,
+            dock_distance_m: (0.8 * a.cos() + 1.2).hypot(0.6 * a.sin()),
         },
     }
 }
