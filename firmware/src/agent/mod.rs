@@ -153,6 +153,8 @@ pub enum Event {
         /// A put snapshot was restored into the newborn.
         restored: bool,
     },
+    /// The memory statistics were sent.
+    StatisticsSent,
     /// A message was refused with an error answer.
     Refused(ErrorCode),
 }
@@ -359,6 +361,14 @@ impl<'a, const S: usize, const A: usize, const C: usize> Agent<'a, S, A, C> {
             HostMessage::SnapshotGet { offset } => self.on_snapshot_get(offset, io),
             HostMessage::SnapshotPut(chunk) => self.on_snapshot_put(&chunk, io),
             HostMessage::Reset { restore_snapshot } => self.on_reset(restore_snapshot, io, meter),
+            HostMessage::StatisticsGet => {
+                if !self.configured {
+                    return refused(io, ErrorCode::NotConfigured, 0);
+                }
+                let health = self.organism.memory_health();
+                send(io, &BoardMessage::<A>::Statistics(health))?;
+                Ok(Event::StatisticsSent)
+            }
         }
     }
 

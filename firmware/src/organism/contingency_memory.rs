@@ -287,19 +287,20 @@ impl<const C: usize> ContingencyMemory<C> {
     pub fn health(&self, now: u32, decay: &DecayTable, live_floor: u16) -> ContingencyHealth {
         let mut h = ContingencyHealth::default();
         for set in self.slots.chunks(WAYS) {
+            let mut live = [false; WAYS];
             for (k, e) in set.iter().enumerate() {
                 let s = decay.decayed(e.strength, now.wrapping_sub(e.touched), e.fast_fade);
-                if s < live_floor {
+                live[k] = s >= live_floor && s > 0;
+                if !live[k] {
                     continue;
                 }
                 h.live += 1;
                 h.credited += u16::from(e.credit > 0);
                 h.discredited += u16::from(e.credit < 0);
-                let seen_before = set[..k].iter().any(|o| {
-                    o.key.context == e.key.context
-                        && decay.decayed(o.strength, now.wrapping_sub(o.touched), o.fast_fade)
-                            >= live_floor
-                });
+                let seen_before = set[..k]
+                    .iter()
+                    .zip(&live)
+                    .any(|(o, l)| *l && o.key.context == e.key.context);
                 h.contexts += u16::from(!seen_before);
             }
         }

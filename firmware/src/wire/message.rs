@@ -9,6 +9,7 @@
 //! use as one built in code: every vector is within its capacity.
 
 use crate::frame::{ActionFrame, SensorFrame, TickCost};
+use crate::organism::health::MemoryHealth;
 use heapless::{String, Vec};
 use serde::{Deserialize, Serialize};
 
@@ -234,6 +235,9 @@ pub enum HostMessage<const S: usize> {
         /// Restore the held snapshot after the newborn is made.
         restore_snapshot: bool,
     },
+    /// Asks for a [`BoardMessage::Statistics`]; the host asks between
+    /// ticks, about once a simulated second.
+    StatisticsGet,
 }
 
 /// Board to host.
@@ -274,6 +278,9 @@ pub enum BoardMessage<const A: usize> {
         /// The text, cut at [`LOG_TEXT_LEN`] bytes.
         text: String<LOG_TEXT_LEN>,
     },
+    /// How the organism's memory is doing: a few dozen bytes, so the
+    /// figures exist on every backend without shipping the life state.
+    Statistics(MemoryHealth),
     /// One raw defmt log frame (index, timestamp, arguments, not
     /// rzcobs-encoded), for the host to decode with the image's ELF.
     Defmt {

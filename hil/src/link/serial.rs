@@ -29,6 +29,7 @@
 use std::io::{ErrorKind, Read, Write};
 use std::time::{Duration, Instant};
 
+use emergent_firmware::organism::health::MemoryHealth;
 use emergent_firmware::agent::{Accumulated, FrameAccumulator, Transfer, TransferStep};
 use emergent_firmware::frame::SensorFrame;
 use emergent_firmware::life_state;
@@ -680,6 +681,28 @@ impl Link for SerialLink {
 
     fn serial_stats(&self) -> Option<SerialStats> {
         Some(self.stats)
+    }
+
+    /// Asks the board's agent for its statistics message; a board that does
+    /// not answer within the retries leaves the figures unknown (the next
+    /// tick then finds out whether the line is gone).
+    fn memory_health(&mut self) -> Option<MemoryHealth> {
+        for attempt in 0..self.options.max_attempts {
+            if attempt > 0 {
+                self.stats.retransmissions += 1;
+            }
+            self.send(&HostMessage::StatisticsGet).ok()?;
+            let deadline = Instant::now() + self.reply_timeout();
+            loop {
+                match self.next(deadline).ok()? {
+                    Incoming::TimedOut | Incoming::Garbage => break,
+                    Incoming::Message(BoardMessage::Statistics(health)) => return Some(health),
+                    Incoming::Message(BoardMessage::Error { .. }) => break,
+                    Incoming::Message(m) => self.note(&m),
+                }
+            }
+        }
+        None
     }
 
     fn take_board_logs(&mut self) -> Vec<BoardLog> {

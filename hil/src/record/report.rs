@@ -192,7 +192,9 @@ impl ReportBuilder {
         }
 
         html.push_str("<h2>Summary</h2>\n<table>\n");
-        let rows: [(&str, String); 15] = [
+        let story = &s.storyline;
+        let or_none = |v: Option<f64>, unit: &str| v.map_or("none".into(), |v| format!("{v:.2}{unit}"));
+        let rows: [(&str, String); 21] = [
             ("simulated time", format!("{:.1} s", s.sim_s)),
             ("wall time", format!("{:.2} s", s.wall_s)),
             ("real-time factor", format!("{:.1}×", s.real_time_factor)),
@@ -204,6 +206,12 @@ impl ReportBuilder {
             ("distance", format!("{:.2} m", s.distance_m)),
             ("brownouts", s.brownouts.to_string()),
             ("rescues", s.rescues.to_string()),
+            ("self-docks (begun hungry)", format!("{} ({})", story.self_docks, story.self_docks_hungry)),
+            ("docking episodes (≥ 5 s)", story.docking_episodes.to_string()),
+            ("seated per contact, median / p90", format!("{:.1} s / {:.1} s", story.seated_s_median, story.seated_s_p90)),
+            ("hunger onset SoC (median)", or_none(story.hunger_onset_soc, "")),
+            ("hungry share of time alive", format!("{:.3}", story.hungry_fraction)),
+            ("stall fraction off the dock", format!("{:.3}", story.stall_fraction)),
             ("clamped inputs", s.clamped_inputs.to_string()),
             ("tick p50", format!("{} ns", s.tick_ns.p50)),
             ("tick max", format!("{} ns", s.tick_ns.max)),
@@ -283,13 +291,16 @@ impl ReportBuilder {
         for (heading, charts) in sections {
             let _ = writeln!(html, "<h2>{heading}</h2>");
             for chart in charts {
-                let svg = time_svg(&buckets, &chart).map_err(|e| (chart.id, e))?;
+                let svg = time_svg(&buckets, &summary.storyline.self_dock_spans_s, &chart)
+                    .map_err(|e| (chart.id, e))?;
                 html.push_str(&strip_xml_decl(svg));
                 html.push('\n');
             }
         }
         html.push_str(
-            "<p class=\"note\">Green bands: electrical contact with the dock. Red lines: \
+            "<p class=\"note\">Green bands: electrical contact with the dock; dark green: \
+             self-docks, seatings of a minute or more that the robot reached on its own from \
+             more than a metre away. Red lines: \
              brownouts; orange lines: rescues. Each bucket shows its minimum and maximum, so \
              one-tick spikes remain visible.</p>\n",
         );
@@ -425,7 +436,11 @@ struct TimeChart {
     y_range: Option<(f64, f64)>,
 }
 
-fn time_svg(buckets: &[&Bucket], chart_spec: &TimeChart) -> Result<String, String> {
+fn time_svg(
+    buckets: &[&Bucket],
+    self_docks: &[[f64; 2]],
+    chart_spec: &TimeChart,
+) -> Result<String, String> {
     let TimeChart {
         title,
         lines: series,
@@ -476,6 +491,12 @@ fn time_svg(buckets: &[&Bucket], chart_spec: &TimeChart) -> Result<String, Strin
                     .into_iter()
                     .map(|(a, b)| Rectangle::new([(a, y0), (b, y1)], shade)),
             )
+            .map_err(|x| e(&x))?;
+        let own = RGBColor(0, 110, 60).mix(0.35).filled();
+        chart
+            .draw_series(self_docks.iter().map(|[a, b]| {
+                Rectangle::new([(a / 60.0, y0), (b / 60.0, y1)], own)
+            }))
             .map_err(|x| e(&x))?;
         let brownout: fn(&&&Bucket) -> bool = |b| b.brownouts > 0;
         let rescue: fn(&&&Bucket) -> bool = |b| b.rescues > 0;

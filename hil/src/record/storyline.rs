@@ -55,6 +55,8 @@ pub struct Storyline {
     pub self_docks_per_alive_h: f64,
     /// Self-docks in each [`SELF_DOCK_BIN_S`] of the run (the last may be partial).
     pub self_docks_by_bin: Vec<u32>,
+    /// When each self-dock's seating began and ended, simulated seconds.
+    pub self_dock_spans_s: Vec<[f64; 2]>,
     /// Self-docks per alive-hour in the second half of the run minus the
     /// first half: positive when docking on its own grows with its life.
     pub self_dock_rate_gain_per_h: f64,
@@ -101,7 +103,7 @@ pub struct StorylineTracker {
     seated_s: Vec<f64>,
     seated_hungry_s: Vec<f64>,
     full_to_leave_s: Vec<f64>,
-    self_dock_s: Vec<f64>,
+    self_dock_spans_s: Vec<[f64; 2]>,
     self_docks_hungry: u32,
     hunger_armed: bool,
     was_hungry: bool,
@@ -230,7 +232,7 @@ impl StorylineTracker {
             self.full_to_leave_s.push((end_s - full).max(0.0));
         }
         if s.far_before && length >= SELF_DOCK_HOLD_S {
-            self.self_dock_s.push(s.start_s);
+            self.self_dock_spans_s.push([s.start_s, end_s]);
             if s.hungry_at_start {
                 self.self_docks_hungry += 1;
             }
@@ -268,15 +270,16 @@ impl StorylineTracker {
         };
         let per_h = |n: usize, h: f64| if h > 0.0 { n as f64 / h } else { 0.0 };
         let (first_h, second_h) = self.alive_h_around(0.5 * sim_s);
+        let docks = self.self_dock_spans_s.len();
         let in_first = self
-            .self_dock_s
+            .self_dock_spans_s
             .iter()
-            .filter(|s| **s < 0.5 * sim_s)
+            .filter(|[start, _]| *start < 0.5 * sim_s)
             .count();
-        let in_second = self.self_dock_s.len() - in_first;
+        let in_second = docks - in_first;
         let bins = (sim_s / SELF_DOCK_BIN_S).ceil().max(1.0) as usize;
         let mut by_bin = vec![0u32; bins];
-        for start in &self.self_dock_s {
+        for [start, _] in &self.self_dock_spans_s {
             let b = ((start / SELF_DOCK_BIN_S).max(0.0) as usize).min(bins - 1);
             by_bin[b] += 1;
         }
@@ -296,10 +299,11 @@ impl StorylineTracker {
             .count();
         Storyline {
             rescue_rate_drop_per_day: per_day(first_quarter) - per_day(last_quarter),
-            self_docks: self.self_dock_s.len() as u32,
+            self_docks: docks as u32,
             self_docks_hungry: self.self_docks_hungry,
-            self_docks_per_alive_h: per_h(self.self_dock_s.len(), first_h + second_h),
+            self_docks_per_alive_h: per_h(docks, first_h + second_h),
             self_docks_by_bin: by_bin,
+            self_dock_spans_s: self.self_dock_spans_s,
             self_dock_rate_gain_per_h: per_h(in_second, second_h) - per_h(in_first, first_h),
             docking_episodes: self.seated_s.iter().filter(|s| **s >= EPISODE_S).count() as u32,
             seated_s_median: quantile(&mut self.seated_s, 0.5).unwrap_or(0.0),

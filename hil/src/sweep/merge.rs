@@ -19,6 +19,7 @@ use super::SweepError;
 use super::conditions;
 use super::row::{Outcome, Row};
 use crate::record::report::{STYLE, colour, escape, strip_xml_decl};
+use crate::record::storyline::Storyline;
 use crate::record::summary::{DAY_S, HOUR_S};
 
 /// A mean with its 95 % confidence interval.
@@ -107,11 +108,21 @@ impl Estimate {
 }
 
 /// The figures of the table, in column order: key, heading, unit note.
-pub const FIGURES: [(&str, &str); 9] = [
+pub const FIGURES: [(&str, &str); 20] = [
     ("survival", "survival (no brownout)"),
     ("alive_h", "time alive (h)"),
     ("rescues_per_day", "rescues / day"),
-    ("dock_episodes_per_day", "docking episodes / day"),
+    ("self_docks_per_alive_h", "self-docks / alive-hour"),
+    ("self_dock_rate_gain_per_h", "self-dock rate, 2nd − 1st half (/ h)"),
+    ("rescue_rate_drop_per_day", "rescues / day, 1st − last quarter"),
+    ("self_docks_hungry_share", "self-docks begun hungry (share)"),
+    ("seated_s_median", "seated per contact, median (s)"),
+    ("seated_s_median_hungry", "seated, begun hungry, median (s)"),
+    ("full_to_leave_s_median", "full to leaving, median (s)"),
+    ("hunger_onset_soc", "hunger onset SoC"),
+    ("hungry_fraction", "hungry share of time alive"),
+    ("stall_fraction", "stall fraction"),
+    ("dock_episodes_per_day", "docking episodes (≥ 5 s) / day"),
     ("charging_fraction", "charging fraction"),
     ("physiology_variance", "physiology variance"),
     ("coverage", "coverage"),
@@ -143,6 +154,32 @@ pub struct Group {
     pub survival_by_hour: Vec<f64>,
 }
 
+/// The learning figures compared seed by seed: for each condition and
+/// figure, the interval of the per-seed difference `full − condition`. An
+/// interval that excludes 0 says the full organism learns more than the
+/// condition, on the same seeds, beyond chance.
+pub const PAIRED: [(&str, &str); 2] = [
+    (
+        "self_dock_rate_gain_per_h",
+        "self-dock rate gain (2nd − 1st half), full − condition",
+    ),
+    (
+        "rescue_rate_drop_per_day",
+        "rescue rate drop (1st − last quarter), full − condition",
+    ),
+];
+
+/// One condition's paired comparison with `full` (same axis values).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Paired {
+    /// The condition compared.
+    pub condition: String,
+    /// Axis values.
+    pub axes: Vec<(String, String)>,
+    /// Per [`PAIRED`] figure: the interval of the per-seed differences.
+    pub differences: BTreeMap<String, Estimate>,
+}
+
 /// The merged table.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Table {
@@ -153,6 +190,49 @@ pub struct Table {
     pub duplicates: usize,
     /// One entry per condition and axis values, in sweep order.
     pub groups: Vec<Group>,
+    /// Every other condition against `full`, seed by seed.
+    #[serde(default)]
+    pub paired: Vec<Paired>,
+}
+
+/// The per-seed learning figures of `rows`: seed → (figure → value).
+fn by_seed(rows: &[&Row]) -> BTreeMap<u64, [f64; 2]> {
+    rows.iter()
+        .filter_map(|r| r.summary())
+        .map(|s| {
+            let l = &s.storyline;
+            (s.seed, [l.self_dock_rate_gain_per_h, l.rescue_rate_drop_per_day])
+        })
+        .collect()
+}
+
+/// Every group but `full` against the `full` group of the same axes.
+fn paired(order: &[GroupKey], members: &BTreeMap<GroupKey, Vec<&Row>>) -> Vec<Paired> {
+    order
+        .iter()
+        .filter(|(condition, _)| condition != "full")
+        .filter_map(|key| {
+            let full = members.get(&("full".to_owned(), key.1.clone()))?;
+            let full = by_seed(full);
+            let other = by_seed(&members[key]);
+            let differences = PAIRED
+                .iter()
+                .enumerate()
+                .filter_map(|(i, (figure, _))| {
+                    let d: Vec<f64> = other
+                        .iter()
+                        .filter_map(|(seed, o)| full.get(seed).map(|f| f[i] - o[i]))
+                        .collect();
+                    Estimate::of(&d).map(|e| ((*figure).to_owned(), e))
+                })
+                .collect();
+            Some(Paired {
+                condition: key.0.clone(),
+                axes: key.1.clone(),
+                differences,
+            })
+        })
+        .collect()
 }
 
 /// What `rig merge` wrote.
@@ -213,8 +293,37 @@ fn group(rows: &[&Row]) -> Group {
     );
     put(
         "dock_episodes_per_day",
-        each(&|s| Some(f64::from(s.dock_contacts) / days(s))),
+        each(&|s| Some(f64::from(s.storyline.docking_episodes) / days(s))),
     );
+    let story = |f: fn(&Storyline) -> Option<f64>| {
+        Estimate::of(&finished.iter().filter_map(|s| f(&s.storyline)).collect::<Vec<_>>())
+    };
+    put(
+        "self_docks_per_alive_h",
+        story(|s| Some(s.self_docks_per_alive_h)).map(Estimate::non_negative),
+    );
+    put("self_dock_rate_gain_per_h", story(|s| Some(s.self_dock_rate_gain_per_h)));
+    put("rescue_rate_drop_per_day", story(|s| Some(s.rescue_rate_drop_per_day)));
+    put(
+        "self_docks_hungry_share",
+        story(|s| (s.self_docks > 0).then(|| f64::from(s.self_docks_hungry) / f64::from(s.self_docks)))
+            .map(Estimate::fraction),
+    );
+    put(
+        "seated_s_median",
+        story(|s| Some(s.seated_s_median)).map(Estimate::non_negative),
+    );
+    put(
+        "seated_s_median_hungry",
+        story(|s| Some(s.seated_s_median_hungry)).map(Estimate::non_negative),
+    );
+    put(
+        "full_to_leave_s_median",
+        story(|s| s.full_to_leave_s_median).map(Estimate::non_negative),
+    );
+    put("hunger_onset_soc", story(|s| s.hunger_onset_soc).map(Estimate::fraction));
+    put("hungry_fraction", story(|s| Some(s.hungry_fraction)).map(Estimate::fraction));
+    put("stall_fraction", story(|s| Some(s.stall_fraction)).map(Estimate::fraction));
     let fraction =
         |f: &dyn Fn(&crate::record::Summary) -> Option<f64>| each(f).map(Estimate::fraction);
     put(
@@ -315,6 +424,7 @@ pub fn table(mut rows: Vec<Row>) -> Table {
         rows: read,
         duplicates,
         groups: order.iter().map(|k| group(&members[k])).collect(),
+        paired: paired(&order, &members),
     }
 }
 
@@ -444,6 +554,26 @@ fn markdown(table: &Table) -> String {
             let _ = write!(out, " {} |", cell(g.figures.get(key)));
         }
         out.push('\n');
+    }
+    if !table.paired.is_empty() {
+        out.push_str("\nPaired by seed, full − condition (95 % interval; excluding 0 means the difference is beyond chance):\n\n| condition |");
+        for (_, heading) in PAIRED {
+            let _ = write!(out, " {heading} |");
+        }
+        out.push_str("\n|---|");
+        out.push_str(&"---|".repeat(PAIRED.len()));
+        out.push('\n');
+        for p in &table.paired {
+            let mut name = p.condition.clone();
+            for (k, v) in &p.axes {
+                let _ = write!(name, " {}={v}", k.rsplit('.').next().unwrap_or(k));
+            }
+            let _ = write!(out, "| {name} |");
+            for (key, _) in PAIRED {
+                let _ = write!(out, " {} |", cell(p.differences.get(key)));
+            }
+            out.push('\n');
+        }
     }
     out
 }
