@@ -26,6 +26,7 @@ use crate::organism::eligibility_traces::{EligibilityTraces, TRACE_LEN, TraceEnt
 use crate::organism::physiology::Physiology;
 use crate::organism::rng::Rng;
 use crate::organism::spatial_memory::{PLACE_CELLS, PlaceCell, TRANSITION_WAYS, Transition};
+use crate::organism::taxis::{CONTEXTS, MAX_PAIRS, Taxis, WEIGHT_LIMIT};
 use crate::schema::{ActuatorChannel, SensorChannel};
 use heapless::Vec;
 use serde::de::DeserializeOwned;
@@ -165,6 +166,7 @@ struct CoreRecord<const A: usize> {
     previous_drives: [Fx; VARIABLES],
     drive_trend: [Fx; VARIABLES],
     previous_value: Fx,
+    previous_taxis_context: u8,
     effort: (Fx, Fx),
     rng: Rng,
     trace_head: u8,
@@ -195,6 +197,9 @@ enum Section {
     Contingency(usize),
     Place(usize),
     Transition(usize),
+    /// Taxis weights (`CONTEXTS × actuators` rows), then the eligibility
+    /// (`actuators` rows), each a row of [`MAX_PAIRS`] numbers.
+    Taxis(usize),
     End,
 }
 
@@ -211,6 +216,7 @@ fn section(index: usize, sensors: usize, actuators: usize, capacity: usize) -> S
         (capacity, Section::Contingency),
         (PLACE_CELLS, Section::Place),
         (PLACE_CELLS * TRANSITION_WAYS, Section::Transition),
+        ((CONTEXTS + 1) * actuators, Section::Taxis),
     ] {
         if i < len {
             return make(i);
@@ -247,6 +253,7 @@ pub fn encode_record<'b, const S: usize, const A: usize, const C: usize>(
                 previous_drives: life.previous_drives,
                 drive_trend: life.drive_trend,
                 previous_value: life.previous_value,
+                previous_taxis_context: life.previous_taxis_context,
                 effort: life.effort,
                 rng: life.rng,
                 trace_head: head,
@@ -277,6 +284,7 @@ pub fn encode_record<'b, const S: usize, const A: usize, const C: usize>(
             &life.spatial.transitions[i / TRANSITION_WAYS][i % TRANSITION_WAYS],
             buf,
         ),
+        Section::Taxis(i) => postcard::to_slice(taxis_row(&life.taxis, i, na), buf),
         Section::End => return Ok(None),
     };
     out.map(|b| Some(&*b))
@@ -326,6 +334,17 @@ pub const fn max_blob_len(sensors: usize, actuators: usize, capacity: usize) -> 
         + capacity * 27
         + PLACE_CELLS * 16
         + PLACE_CELLS * TRANSITION_WAYS * 13
+        + (CONTEXTS + 1) * actuators * MAX_PAIRS * 5
+}
+
+/// Row `i` of the taxis section of a body with `na` actuators.
+fn taxis_row<const A: usize>(t: &Taxis<A>, i: usize, na: usize) -> &[Fx; MAX_PAIRS] {
+    let na = na.max(1);
+    if i < CONTEXTS * na {
+        &t.weights[i / na][i % na]
+    } else {
+        &t.eligibility[(i - CONTEXTS * na) % na]
+    }
 }
 
 /// Reads and checks the header of a source.
@@ -576,6 +595,23 @@ fn apply<const S: usize, const A: usize, const C: usize>(
         if write {
             organism.life_mut().spatial.transitions[i / TRANSITION_WAYS][i % TRANSITION_WAYS] = t;
         }
+    }
+    // A learned taxis is kept only in the body it was learned in: its rows
+    // are per actuator, and another body's actuators are another story.
+    let mut taxis = Taxis::<A>::new();
+    for i in 0..(CONTEXTS + 1) * na {
+        let row: [Fx; MAX_PAIRS] = w.take()?;
+        let clamp = |r: [Fx; MAX_PAIRS], limit: Fx| r.map(|x| x.clamp(-limit, limit));
+        if i < CONTEXTS * na {
+            taxis.weights[i / na][i % na] = clamp(row, WEIGHT_LIMIT);
+        } else {
+            taxis.eligibility[(i - CONTEXTS * na) % na] = clamp(row, Fx::ONE);
+        }
+    }
+    if write {
+        let life = organism.life_mut();
+        life.taxis = if same_body { taxis } else { Taxis::new() };
+        life.previous_taxis_context = core.previous_taxis_context.min(CONTEXTS as u8 - 1);
     }
     if w.offset() != header.body_len {
         // Bytes after the last record: not a blob this build wrote.

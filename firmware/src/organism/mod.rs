@@ -21,7 +21,9 @@
 //! V(before))`, with `r` the drive improvement and `V` the place values of
 //! [`spatial_memory`], credits the traced contingencies every tick, so a
 //! move into a more valuable place is reinforced on the way, not only when
-//! the drive itself moves, and a move out of one is pushed away.
+//! the drive itself moves, and a move out of one is pushed away. The same
+//! TD error trains the [`taxis`] actor, which steers by the imbalance of
+//! mirrored senses.
 //!
 //! What it must not know: what any channel means. It reads indices,
 //! descriptors and the coupling table; it never reads a channel name.
@@ -42,6 +44,7 @@ pub mod params;
 pub mod physiology;
 pub mod rng;
 pub mod spatial_memory;
+pub mod taxis;
 
 use crate::fixed_point::{Fx, ONE, ZERO, filter_gain, ratio, sqrt, unit};
 use crate::frame::{ActionFrame, SensorFrame};
@@ -56,6 +59,7 @@ use params::{Ablations, OrganismParams};
 use physiology::{Physiology, PhysiologyGains, PhysiologyInputs, PhysiologyRates};
 use rng::Rng;
 use spatial_memory::{SpatialMemory, TdParams};
+use taxis::{MirrorPairs, Taxis};
 
 /// Default contingency capacity.
 pub const DEFAULT_CAPACITY: usize = 1024;
@@ -97,6 +101,7 @@ impl<const S: usize, const A: usize> OrganismConfig<S, A> {
                 energy_decoupled: false,
                 no_trend_stay: false,
                 no_critic: false,
+                no_taxis: false,
             },
             seed: 0,
         }
@@ -127,6 +132,8 @@ struct Derived<const S: usize> {
     trend_gain: Fx,
     /// Bit i set: channel i enters contingency keys.
     keyed: u32,
+    /// The mirrored channel pairs the taxis actor steers by.
+    pairs: MirrorPairs,
 }
 
 impl<const S: usize> Derived<S> {
@@ -146,6 +153,7 @@ impl<const S: usize> Derived<S> {
             change_gain: ZERO,
             trend_gain: ZERO,
             keyed: 0,
+            pairs: MirrorPairs::NONE,
         }
     }
 
@@ -160,6 +168,7 @@ impl<const S: usize> Derived<S> {
             *k = c.precomputed_gain();
         }
         let rho = p.persistence.clamp(ZERO, ONE);
+        let pairs = MirrorPairs::of(&config.schema.sensors, &descriptor);
         Self {
             descriptor,
             coupling_gain,
@@ -181,6 +190,7 @@ impl<const S: usize> Derived<S> {
                 .enumerate()
                 .filter(|(_, c)| p.key_max_rate_hz == 0 || c.rate_hz <= p.key_max_rate_hz)
                 .fold(0, |m, (i, _)| m | 1 << i),
+            pairs,
         }
     }
 }
@@ -214,6 +224,10 @@ pub struct Life<const S: usize, const A: usize, const C: usize> {
     pub drive_trend: [Fx; VARIABLES],
     /// Place value of last tick's cell (the critic's last estimate).
     pub previous_value: Fx,
+    /// The taxis actor's context last tick (0: no dominant drive).
+    pub previous_taxis_context: u8,
+    /// The learned taxis.
+    pub taxis: Taxis<A>,
     /// Energy and fatigue cost of last tick's action.
     pub effort: (Fx, Fx),
     /// The random stream.
@@ -243,6 +257,8 @@ impl<const S: usize, const A: usize, const C: usize> Life<S, A, C> {
             previous_drives: [ZERO; VARIABLES],
             drive_trend: [ZERO; VARIABLES],
             previous_value: ZERO,
+            previous_taxis_context: 0,
+            taxis: Taxis::new(),
             effort: (ZERO, ZERO),
             rng,
             memory: ContingencyMemory::new(),
@@ -560,7 +576,17 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
             life.traces
                 .credit(&mut life.memory, &d.traces, td_error, p.credit_rate);
         }
+        if !ab.no_taxis && life.age > 0 {
+            let context = usize::from(life.previous_taxis_context);
+            life.taxis.learn(context, td_error, p.taxis_rate);
+        }
         let dominant = drives.dominant().map_or(0, |v| v as u32 + 1);
+        // The taxis features: slow readings where a channel has them.
+        let mut steer = [ZERO; S];
+        for (i, ch) in sensors.iter().enumerate() {
+            steer[i] = if ch.place_bins > 0 { life.slow[i] } else { now[i] };
+        }
+        let features = d.pairs.features(&steer[..n]);
         let context = keys::mix32(place_key ^ (dominant << 28)) as u16;
 
         // 7. Act.
@@ -582,9 +608,14 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
         let mut out = ActionFrame::zeroed(frame.tick);
         let mut effort = (ZERO, ZERO);
         let mut code_signs = [0i8; A];
+        let mut applied_noise = [ZERO; A];
         for (i, ch) in cfg.schema.actuators.iter().enumerate() {
             let before = previous_action[i];
-            let mut a = rho * before + (ONE - rho) * ch.drift + noise * life.rng.gaussian();
+            applied_noise[i] = noise * life.rng.gaussian();
+            let mut a = rho * before + (ONE - rho) * ch.drift + applied_noise[i];
+            if !ab.no_taxis {
+                a += life.taxis.bias(dominant as usize, &features, i, p.taxis_max);
+            }
             if let Some((code, score)) = contingency {
                 // Negative credit pushes the action away.
                 let away = if score < ZERO { -ONE } else { ONE };
@@ -615,6 +646,10 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
         life.previous_total_drive = total;
         life.previous_drives = drives.values;
         life.previous_value = value;
+        life.previous_taxis_context = dominant as u8;
+        if !ab.no_taxis {
+            life.taxis.trace(&applied_noise, &features, p.taxis_trace);
+        }
         life.effort = effort;
         life.age = life.age.wrapping_add(1);
         self.last = TickTrace {

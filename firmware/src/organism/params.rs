@@ -102,6 +102,12 @@ pub struct OrganismParams {
     /// Weight of the critic's value change in the TD error that credits
     /// contingencies, per unit of place value.
     pub critic_weight: Fx,
+    /// Learning rate of the taxis actor.
+    pub taxis_rate: Fx,
+    /// Decay λ of the taxis actor's eligibility trace.
+    pub taxis_trace: Fx,
+    /// Largest taxis bias per actuator, as a share of its range.
+    pub taxis_max: Fx,
 }
 
 impl OrganismParams {
@@ -159,6 +165,9 @@ impl OrganismParams {
         tumble_gain: Fx::lit("0.5"),
         key_max_rate_hz: 20,
         critic_weight: Fx::lit("0.1"),
+        taxis_rate: Fx::lit("0.02"),
+        taxis_trace: Fx::lit("0.9"),
+        taxis_max: Fx::lit("0.3"),
     };
 }
 
@@ -190,4 +199,6 @@ pub struct Ablations {
     /// Contingencies are credited by the raw drive change alone, with no
     /// critic (place values) in the TD error.
     pub no_critic: bool,
+    /// No learned taxis: the actor neither steers nor learns.
+    pub no_taxis: bool,
 }

@@ -120,10 +120,10 @@ const TRANSFORM_MAX_LEN: usize = max(
     TAG + 2 * U8 + U32 + U16 + OCV_POINTS * I16 + I16 + FX,
 );
 const COUPLING_MAX_LEN: usize = TAG + TAG + TRANSFORM_MAX_LEN + FX + FX + U8 + FX;
-// bands, level time constants, 29 scalar numbers and two u8.
-const PARAMS_MAX_LEN: usize = 2 * VARIABLES * FX + VARIABLES * FX + 29 * FX + 2 * U8;
-// four switches, two channel masks, three switches.
-const ABLATIONS_MAX_LEN: usize = 4 * U8 + 2 * U32 + 3 * U8;
+// bands, level time constants, 32 scalar numbers and two u8.
+const PARAMS_MAX_LEN: usize = 2 * VARIABLES * FX + VARIABLES * FX + 32 * FX + 2 * U8;
+// four switches, two channel masks, four switches.
+const ABLATIONS_MAX_LEN: usize = 4 * U8 + 2 * U32 + 4 * U8;
 
 /// The canonical configuration encoding ([`super::encode_config`]) of a
 /// body with `sensors` and `actuators` channels and a full coupling table.

@@ -318,6 +318,9 @@ fn worst_config() -> OrganismConfig<S, A> {
         tumble_gain: low,
         key_max_rate_hz: u8::MAX,
         critic_weight: low,
+        taxis_rate: low,
+        taxis_trace: low,
+        taxis_max: low,
     };
     c.ablations = Ablations {
         no_noise: true,
@@ -329,6 +332,7 @@ fn worst_config() -> OrganismConfig<S, A> {
         energy_decoupled: true,
         no_trend_stay: true,
         no_critic: true,
+        no_taxis: true,
     };
     c.seed = u64::MAX;
     c

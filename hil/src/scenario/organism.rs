@@ -78,6 +78,8 @@ struct RawAblations {
     #[serde(default)]
     no_critic: bool,
     #[serde(default)]
+    no_taxis: bool,
+    #[serde(default)]
     forget_at_brownout: bool,
     #[serde(default)]
     masked_channels: Vec<String>,
@@ -109,7 +111,7 @@ macro_rules! params {
     };
 }
 
-const PARAMS: [Param; 29] = params![
+const PARAMS: [Param; 32] = params![
     persistence: FRACTION,
     noise_floor: FRACTION,
     noise_ceiling: FRACTION,
@@ -139,6 +141,9 @@ const PARAMS: [Param; 29] = params![
     stay_quieting: FRACTION,
     tumble_gain: (0.0, 4.0),
     critic_weight: (0.0, 100.0),
+    taxis_rate: FRACTION,
+    taxis_trace: FRACTION,
+    taxis_max: FRACTION,
 ];
 
 /// Keys `[organism.params]` accepts, for messages.
@@ -348,6 +353,7 @@ impl RawOrganism {
                 energy_decoupled: a.energy_decoupled,
                 no_trend_stay: a.no_trend_stay,
                 no_critic: a.no_critic,
+                no_taxis: a.no_taxis,
             },
             forget_at_brownout: a.forget_at_brownout,
         })

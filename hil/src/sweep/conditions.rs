@@ -24,7 +24,7 @@ impl Condition {
 
 /// The built-in conditions: name, what they change, and why the row is
 /// in the table.
-const TABLE: [(&str, &str, &str); 15] = [
+const TABLE: [(&str, &str, &str); 16] = [
     ("full", "", "the organism as built"),
     (
         "no-noise",
@@ -75,6 +75,11 @@ const TABLE: [(&str, &str, &str); 15] = [
         "no-critic",
         "organism.ablations.no_critic = true",
         "contingencies credited by the raw drive change, no place-value critic",
+    ),
+    (
+        "no-taxis",
+        "organism.ablations.no_taxis = true",
+        "no learned taxis: the mirrored-pair actor neither steers nor learns",
     ),
     (
         "lures-masked",
