@@ -7,7 +7,9 @@
 //!   coulombs in between), so hunger follows the charge that is left and
 //!   feeding lasts as long as the charge takes;
 //! - safety ← −0.25 at each bumper onset, and an RC "pain" charge while the
-//!   battery current exceeds 0.9 A (motors stalled against a wall);
+//!   battery current exceeds 170 mA: measured in the twin at the wandering
+//!   duty, the robot draws 100–125 mA running free and 150–290 mA with its
+//!   wheels stalled against a wall;
 //! - social ← the RF beacon's received power (some other emitter is near);
 //! - arousal ← a little of the microphone level, each tick.
 //!
@@ -34,7 +36,7 @@ pub const GAUGE_INTERNAL_MILLIOHM: u16 = 100;
 /// Below this the cell is at rest: the logic alone draws about 60 mA, mA.
 pub const GAUGE_REST_MA: i16 = 100;
 /// Current above which the motors hurt, mA.
-pub const PAIN_THRESHOLD_MA: i16 = 900;
+pub const PAIN_THRESHOLD_MA: i16 = 170;
 
 /// The reference coupling table for the reference body.
 pub fn reference_couplings<const S: usize, const A: usize>(

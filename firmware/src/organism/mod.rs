@@ -413,6 +413,7 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
         let mut counts = [0i16; S];
         let mut now = [ZERO; S];
         let mut change_bits: i64 = 0;
+        let mut keyed: i64 = 0;
         for (i, ch) in sensors.iter().enumerate() {
             let bit = 1u32 << i;
             let raw = if ab.masked_channels & bit != 0 {
@@ -433,9 +434,14 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
                 life.previous[i] = now[i];
                 life.slow[i] = now[i];
             }
-            change_bits += i64::from((now[i] - life.previous[i]).abs().to_bits());
+            // Change, like the keys, counts the slower channels only: the
+            // fast ones (current, inertia) flicker even when nothing moves.
+            if d.keyed & bit != 0 {
+                change_bits += i64::from((now[i] - life.previous[i]).abs().to_bits());
+                keyed += 1;
+            }
         }
-        let change = Fx::from_bits((change_bits / n.max(1) as i64) as i32);
+        let change = Fx::from_bits((change_bits / keyed.max(1)) as i32);
         life.change_mean += (change - life.change_mean) * d.change_gain;
 
         // 2. Couplings.
@@ -594,7 +600,7 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
         let noise_factor = if ab.no_trend_stay {
             ONE
         } else {
-            run_and_tumble(&life.drive_trend, p)
+            run_and_tumble(&drives, &life.drive_trend, p)
         };
         let noise = if ab.no_noise {
             ZERO
@@ -666,17 +672,22 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
     }
 }
 
-/// Run-and-tumble: the noise factor from the drives' trends. The most
-/// improving drive quiets the noise; only when every drive worsens does it
-/// grow.
-fn run_and_tumble(trend: &[Fx; VARIABLES], p: &OrganismParams) -> Fx {
+/// Run-and-tumble: the noise factor from the dominant drive and its trend.
+/// While the dominant drive improves, the noise falls (`up`, 0..1); while
+/// it stays unrelieved, the noise rises with its size:
+/// `q = 1 − quieting·up + tumble·d_dominant·(1 − up)`. Only the dominant
+/// drive counts: a lesser drive relieved (novelty wearing off) is not what
+/// the robot is after, and a sum would let it swamp the need. A drive
+/// stuck high, even a saturated one with no trend at all, makes the robot
+/// tumble until it gets better.
+fn run_and_tumble(drives: &Drives, trend: &[Fx; VARIABLES], p: &OrganismParams) -> Fx {
+    let Some(dominant) = drives.dominant() else {
+        return ONE;
+    };
     let full = p.trend_full_scale.max(Fx::DELTA);
-    let best = trend.iter().copied().fold(Fx::MIN, Fx::max);
-    if best > ZERO {
-        ONE - p.stay_quieting.clamp(ZERO, ONE) * unit(best / full)
-    } else {
-        ONE + p.tumble_gain.max(ZERO) * unit(-best / full)
-    }
+    let up = unit(trend[dominant.index()] / full);
+    let down = unit(drives.get(dominant));
+    ONE - p.stay_quieting.clamp(ZERO, ONE) * up + p.tumble_gain.max(ZERO) * down * (ONE - up)
 }
 
 /// The count at the middle of `min..=max`.
@@ -836,38 +847,56 @@ pub(crate) mod tests {
     fn an_improving_drive_quiets_the_noise_and_worsening_everywhere_raises_it() {
         let p = OrganismParams::DEFAULT;
         let full = p.trend_full_scale;
+        let content = Drives::default();
         let mut trend = [ZERO; VARIABLES];
-        assert_eq!(run_and_tumble(&trend, &p), ONE, "no trend, plain noise");
-        // One drive improving fully, another worsening (a novelty spike):
-        // the best single drive decides, not the sum.
+        assert_eq!(run_and_tumble(&content, &trend, &p), ONE, "content: plain noise");
+        // Hunger dominant and relieved at full rate while curiosity spikes
+        // (contact is new): the dominant drive decides, not the sum.
+        let mut feeding = Drives::default();
+        feeding.values[Variable::Energy.index()] = Fx::lit("0.5");
+        feeding.values[Variable::Curiosity.index()] = Fx::lit("0.3");
         trend[0] = full;
         trend[4] = -full * 3;
-        assert_eq!(run_and_tumble(&trend, &p), ONE - p.stay_quieting);
-        let worse = [-full; VARIABLES];
-        assert_eq!(run_and_tumble(&worse, &p), ONE + p.tumble_gain);
+        assert_eq!(run_and_tumble(&feeding, &trend, &p), ONE - p.stay_quieting);
+        // Stuck: safety saturated (no trend at all), the dominant drive.
+        let mut hurt = Drives::default();
+        hurt.values[Variable::Safety.index()] = Fx::lit("0.5");
+        let still = [ZERO; VARIABLES];
+        assert_eq!(
+            run_and_tumble(&hurt, &still, &p),
+            ONE + p.tumble_gain * Fx::lit("0.5")
+        );
     }
 
     #[test]
     fn a_feeding_robot_grows_quiet_and_the_switch_turns_that_off() {
-        // A drive that keeps improving tick after tick (here the newborn's
-        // novelty wearing off as the world repeats) lowers the noise
-        // factor well below 1.
+        // Hunger unrelieved raises the noise factor above 1; relieved tick
+        // after tick (the charge climbing under a steady draw), below 1.
         let run = |no_trend_stay: bool| {
             let mut cfg = small_config(9);
             cfg.ablations.no_trend_stay = no_trend_stay;
             let mut o = Small::new();
             o.configure(&cfg).unwrap();
             let mut f = frame(0);
-            for t in 0..400 {
+            let mut factors = [ZERO; 2];
+            for t in 0..450 {
                 f.tick = t;
-                f.counts[1] = 3400 + (t / 2) as i16; // the voltage climbs
-                f.counts[0] = 0;
+                f.counts[0] = 300;
+                // Flat, then climbing.
+                f.counts[1] = 3400 + (t.saturating_sub(150) / 2) as i16;
                 o.tick(&f);
+                if t == 149 {
+                    factors[0] = o.last_tick().noise_factor;
+                }
             }
-            o.last_tick().noise_factor
+            factors[1] = o.last_tick().noise_factor;
+            (factors, o.last_tick().drives.get(Variable::Energy))
         };
-        assert!(run(false) < Fx::lit("0.5"), "{}", run(false));
-        assert_eq!(run(true), ONE);
+        let ([hungry, feeding], energy_drive) = run(false);
+        assert!(energy_drive > ZERO, "still hungry at the end");
+        assert!(hungry > ONE, "unrelieved hunger tumbles: {hungry}");
+        assert!(feeding < ONE, "relieved hunger quiets: {feeding}");
+        assert_eq!(run(true).0, [ONE; 2]);
     }
 
     #[test]

@@ -114,7 +114,7 @@ impl OrganismParams {
     /// The starting parameters (see the module doc).
     pub const DEFAULT: Self = Self {
         bands: [
-            Band::lit("0.5", "1.0"), // energy: hunger below half
+            Band::lit("0.6", "1.0"), // energy: hunger below 60 % of the gauge
             Band::lit("0.0", "0.6"), // fatigue
             Band::lit("0.7", "1.0"), // safety
             Band::lit("0.1", "0.8"), // arousal
@@ -133,13 +133,16 @@ impl OrganismParams {
             Fx::lit("20"),
         ],
         persistence: Fx::lit("0.97"),
-        noise_floor: Fx::lit("0.03"),
+        // Enough wander that a robot pressed on by its drift still turns.
+        noise_floor: Fx::lit("0.12"),
         noise_ceiling: Fx::lit("0.8"),
         safety_recovery: Fx::lit("0.01"),
         fatigue_recovery: Fx::lit("0.002"),
         boredom_rate: Fx::lit("0.0015"),
         boredom_relief: Fx::lit("0.01"),
-        change_mean_tau_ticks: Fx::lit("200"),
+        // Two minutes: a robot wedged against a wall for a minute or more sees
+        // less change than it is used to, and grows bored enough to tumble.
+        change_mean_tau_ticks: Fx::lit("2400"),
         arousal_tau_ticks: Fx::lit("20"),
         arousal_full_change: Fx::lit("0.05"),
         curiosity_tau_ticks: Fx::lit("40"),
@@ -160,14 +163,16 @@ impl OrganismParams {
         spatial_bias: Fx::lit("0.004"),
         action_deadband: Fx::lit("0.05"),
         trend_tau_ticks: Fx::lit("100"),
-        trend_full_scale: Fx::lit("0.05"),
+        trend_full_scale: Fx::lit("0.02"),
         stay_quieting: Fx::lit("0.9"),
-        tumble_gain: Fx::lit("0.5"),
+        tumble_gain: Fx::lit("3"),
         key_max_rate_hz: 20,
         critic_weight: Fx::lit("0.1"),
         taxis_rate: Fx::lit("0.02"),
         taxis_trace: Fx::lit("0.9"),
-        taxis_max: Fx::lit("0.3"),
+        // Biases add up in the AR(1) baseline to bias / (1 − ρ): 0.006 can
+        // move a wheel by a fifth of its range.
+        taxis_max: Fx::lit("0.006"),
     };
 }
 

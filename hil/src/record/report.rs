@@ -291,7 +291,7 @@ impl ReportBuilder {
         for (heading, charts) in sections {
             let _ = writeln!(html, "<h2>{heading}</h2>");
             for chart in charts {
-                let svg = time_svg(&buckets, &summary.storyline.self_dock_spans_s, &chart)
+                let svg = time_svg(&buckets, &s.storyline.self_dock_spans_s, &chart)
                     .map_err(|e| (chart.id, e))?;
                 html.push_str(&strip_xml_decl(svg));
                 html.push('\n');

@@ -108,7 +108,7 @@ impl Estimate {
 }
 
 /// The figures of the table, in column order: key, heading, unit note.
-pub const FIGURES: [(&str, &str); 20] = [
+pub const FIGURES: [(&str, &str); 19] = [
     ("survival", "survival (no brownout)"),
     ("alive_h", "time alive (h)"),
     ("rescues_per_day", "rescues / day"),
