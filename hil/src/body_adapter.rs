@@ -3,14 +3,15 @@
 //!
 //! Each tick:
 //! 1. [`BodyAdapter::present`] hands this tick's physical readings (volts,
-//!    amps, metres, m/s², rad/s, lux, dBm, dB SPL, °C, switch) to the
+//!    amps, metres, m/s², rad/s, lux, mW/m², dBm, dB SPL, °C, switch) to the
 //!    virtual parts of [`crate::peripherals`]. Non-finite values are replaced
 //!    by the part's rest value, values outside a part's span saturate as
 //!    the part does, and each such twin channel is counted once per frame
 //!    ([`BodyAdapter::clamped_inputs`]);
 //! 2. [`BodyAdapter::sample`] runs the firmware's own drivers
-//!    (`board::Ina219`, `Mpu6050`, three `Tof`, two `Photodiode`,
-//!    `LinearTemperature`, `Microphone`, `Bumper`) over those parts and
+//!    (`board::Ina219`, `Mpu6050`, three `Tof`, two `Photodiode`, two
+//!    `IrReceiver`, `LinearTemperature`, `Microphone`, `Bumper`) over those
+//!    parts and
 //!    turns their outputs into a [`SensorFrame`] through the body's
 //!    [`BoardWiring`], with [`compose_frame`], a plain function, so a serial
 //!    backend that sends what `sample` returns sends exactly what the
@@ -33,13 +34,14 @@
 //!   `min..=max` (counts past the active channels are 0);
 //! - nothing non-finite reaches a register;
 //! - the same calls give the same frames, bit for bit (float arithmetic is
-//!   basic IEEE operations, the one power law goes through the twin's
+//!   basic IEEE operations, the power and log laws go through the twin's
 //!   portable `detmath`).
 //!
 //! Board choices the firmware does not fix, made here and named as
 //! constants: a 12-bit ADC at 2500 mV full scale (the ESP32-C3 at 11 dB),
 //! 12-bit PWM, ToF sensors moved to [`TOF_ADDRESSES`] one at a time with
 //! XSHUT (as a board with three VL53L1X must), MCP9700A chassis sensor,
+//! infrared receivers with a 0.1 mW/m² threshold ([`FrontEnd`]),
 //! slow-decay DRV8833 bridges, common-cathode LED.
 
 use crate::peripherals::adc::AdcInput;
@@ -47,11 +49,13 @@ use crate::peripherals::{
     Shared, VirtualAdc, VirtualDieSensor, VirtualI2c, VirtualIna219, VirtualInputPin,
     VirtualMpu6050, VirtualPwm, VirtualRadio, VirtualTof,
 };
-use emergent_firmware::board::reference::{IMU_ACCEL, IMU_GYRO, MIC_SAMPLES, POWER_MONITOR};
+use emergent_firmware::board::reference::{
+    IMU_ACCEL, IMU_GYRO, IR_RECEIVER, MIC_SAMPLES, POWER_MONITOR,
+};
 use emergent_firmware::board::{
-    Axis, BoardWiring, Bumper, ContactPolarity, Decay, HBridge, Ina219, LedPolarity, LightPolarity,
-    LinearSensor, LinearTemperature, Microphone, Mpu6050, Output, Photodiode, Reading, RgbLed,
-    Sample, Tof, ina219, mpu6050, tof,
+    Axis, BoardWiring, Bumper, ContactPolarity, Decay, HBridge, Ina219, IrReceiver, LedPolarity,
+    LightPolarity, LinearSensor, LinearTemperature, Microphone, Mpu6050, Output, Photodiode,
+    Reading, RgbLed, Sample, Tof, ina219, mpu6050, tof,
 };
 use emergent_firmware::frame::{ActionFrame, SensorFrame};
 use emergent_firmware::schema::BodySchema;
@@ -99,6 +103,9 @@ pub struct FrontEnd {
     /// Quietest level the microphone is specified for; below reads as out
     /// of span (the swing there is under one code anyway).
     pub mic_floor_db_spl: f32,
+    /// Carrier irradiance at an infrared receiver's threshold (0 dB of its
+    /// log detector), mW/m².
+    pub ir_threshold_mw_m2: f32,
     /// Latency of the slow parts.
     pub latency: Latency,
 }
@@ -107,12 +114,16 @@ impl Default for FrontEnd {
     /// 2000 lux at full scale keeps a lamp at a metre (≈80 lux) well up the
     /// scale and saturates only near a sunlit window; 90 dB SPL at full
     /// swing puts a quiet room (≈35 dB) near the floor and the motors
-    /// (≈60 dB) at a few per cent.
+    /// (≈60 dB) at a few per cent; a 0.1 mW/m² infrared threshold (a
+    /// demodulating receiver's usual sensitivity) and the detector's 50 dB
+    /// put the dock's beacon across a 3 m room (≈1–10 mW/m²) near the
+    /// middle of the scale and saturate only at the pins.
     fn default() -> Self {
         Self {
             light_full_scale_lux: 2000.0,
             mic_full_scale_db_spl: 90.0,
             mic_floor_db_spl: 0.0,
+            ir_threshold_mw_m2: 0.1,
             latency: Latency::None,
         }
     }
@@ -137,7 +148,7 @@ impl ChannelMap {
     /// body's `RangeMm(0)` points left (+30°), so it reads `tof_left`.
     pub fn reference() -> Self {
         let mut m = Self::empty();
-        let table: [(Reading, &str); 19] = [
+        let table: [(Reading, &str); 21] = [
             (Reading::BatteryMillivolts, "battery.voltage"),
             (Reading::BatteryMilliamps, "battery.current"),
             (Reading::RangeMm(0), "tof_left"),
@@ -153,6 +164,8 @@ impl ChannelMap {
             (Reading::ImuTemperature, "temp"),
             (Reading::Light(0), "light_left"),
             (Reading::Light(1), "light_right"),
+            (Reading::Infrared(0), "ir_left"),
+            (Reading::Infrared(1), "ir_right"),
             (Reading::Temperature(0), "temp"),
             (Reading::McuTemperature, "mcu_temp"),
             (Reading::RfPower, "rssi"),
@@ -372,10 +385,11 @@ enum Input {
     Bump,
     Rssi,
     Sound,
+    Infrared(usize),
 }
 
 /// Every physical input of the board, in the order `present_values` reads them.
-const INPUTS: [Input; 19] = [
+const INPUTS: [Input; 21] = [
     Input::BusVoltage,
     Input::Current,
     Input::Accel(0),
@@ -395,6 +409,8 @@ const INPUTS: [Input; 19] = [
     Input::Bump,
     Input::Rssi,
     Input::Sound,
+    Input::Infrared(0),
+    Input::Infrared(1),
 ];
 const INPUT_COUNT: usize = INPUTS.len();
 
@@ -415,6 +431,7 @@ impl Input {
             Reading::Bump(0) => Self::Bump,
             Reading::RfPower => Self::Rssi,
             Reading::Sound => Self::Sound,
+            Reading::Infrared(n) if n < 2 => Self::Infrared(usize::from(n)),
             _ => return None,
         })
     }
@@ -433,6 +450,7 @@ impl Input {
             Self::Bump => Reading::Bump(0),
             Self::Rssi => Reading::RfPower,
             Self::Sound => Reading::Sound,
+            Self::Infrared(n) => Reading::Infrared(n as u8),
         }
     }
 
@@ -448,12 +466,13 @@ impl Input {
             Self::Bump => Unit::Switch,
             Self::Rssi => Unit::Dbm,
             Self::Sound => Unit::DbSpl,
+            Self::Infrared(_) => Unit::MilliwattsPerSquareMetre,
         }
     }
 
     /// What the part sees with no twin channel behind it, or in place of a
     /// non-finite value: a part at rest in a quiet, dark, 25 °C room, level
-    /// and still, nothing in range, nothing heard.
+    /// and still, nothing in range, nothing heard, no carrier.
     fn rest(self) -> f32 {
         match self {
             Self::ImuDie | Self::Temperature | Self::McuDie => 25.0,
@@ -462,6 +481,25 @@ impl Input {
             _ => 0.0,
         }
     }
+}
+
+/// An infrared receiver's output for a carrier irradiance of `mw_m2`:
+/// [`IR_RECEIVER`]'s floor plus its slope per 0.1 dB above
+/// `threshold_mw_m2`, flat below the threshold and at the top of its span.
+/// Also returns whether `mw_m2` lay outside what the part reports (negative,
+/// or past saturation).
+fn ir_volts(mw_m2: f32, threshold_mw_m2: f32) -> (f32, bool) {
+    let span = f32::from(IR_RECEIVER.span_deci_db);
+    let threshold = threshold_mw_m2.max(f32::MIN_POSITIVE);
+    let deci_db = if mw_m2 > threshold {
+        100.0 * emergent_twin::world::detmath::log10(mw_m2 / threshold)
+    } else {
+        0.0
+    };
+    let beyond = mw_m2 < 0.0 || deci_db > span;
+    let deci_db = deci_db.min(span);
+    let uv = IR_RECEIVER.floor_uv as f32 + deci_db * IR_RECEIVER.uv_per_deci_db as f32;
+    (uv / 1.0e6, beyond)
 }
 
 fn supported_readings() -> String {
@@ -480,6 +518,7 @@ struct Parts {
     imu: Shared<VirtualMpu6050>,
     tofs: [Shared<VirtualTof>; 3],
     lights: [Shared<AdcInput>; 2],
+    infrared: [Shared<AdcInput>; 2],
     temperature: Shared<AdcInput>,
     mic: Shared<AdcInput>,
     bumper: VirtualInputPin,
@@ -508,6 +547,7 @@ impl Parts {
             imu,
             tofs,
             lights: [adc(), adc()],
+            infrared: [adc(), adc()],
             temperature: adc(),
             mic: adc(),
             bumper: VirtualInputPin::pulled_up(),
@@ -533,10 +573,12 @@ impl Parts {
         parts
     }
 
-    fn adc_inputs(&self) -> [&Shared<AdcInput>; 4] {
+    fn adc_inputs(&self) -> [&Shared<AdcInput>; 6] {
         [
             &self.lights[0],
             &self.lights[1],
+            &self.infrared[0],
+            &self.infrared[1],
             &self.temperature,
             &self.mic,
         ]
@@ -552,6 +594,7 @@ struct Drivers {
     imu: Mpu6050<VirtualI2c>,
     tofs: [Tof<VirtualI2c>; 3],
     lights: [Photodiode<VirtualAdc>; 2],
+    infrared: [IrReceiver<VirtualAdc>; 2],
     temperature: LinearTemperature<VirtualAdc>,
     mic: Microphone<VirtualAdc>,
     bumper: Bumper<VirtualInputPin>,
@@ -604,6 +647,13 @@ fn boot(parts: &Parts) -> Result<Drivers, AdapterError> {
             LightPolarity::BrighterIsHigher,
         )
     };
+    let ir = |i: usize| {
+        IrReceiver::new(
+            VirtualAdc::new(&parts.infrared[i]),
+            ADC_FULL_SCALE_MV,
+            IR_RECEIVER,
+        )
+    };
     let [m0, m1] = &parts.motor_pins;
     let [r, g, b] = &parts.led_pins;
     Ok(Drivers {
@@ -611,6 +661,7 @@ fn boot(parts: &Parts) -> Result<Drivers, AdapterError> {
         imu,
         tofs,
         lights: [photodiode(0), photodiode(1)],
+        infrared: [ir(0), ir(1)],
         temperature: LinearTemperature::new(
             VirtualAdc::new(&parts.temperature),
             ADC_FULL_SCALE_MV,
@@ -880,6 +931,10 @@ impl BodyAdapter {
             * emergent_twin::world::detmath::powf(10.0, (db - fe.mic_full_scale_db_spl) / 20.0);
         let clipped = p.mic.lock().set_swing(fs_v / 2.0, swing_v);
         out[18] = clipped || db < fe.mic_floor_db_spl;
+        for n in 0..2 {
+            let (volts, beyond) = ir_volts(v[19 + n], fe.ir_threshold_mw_m2);
+            out[19 + n] = p.infrared[n].lock().set_level(volts) || beyond;
+        }
         out
     }
 
@@ -930,6 +985,12 @@ impl BodyAdapter {
         for (n, pd) in d.lights.iter_mut().enumerate() {
             match pd.read_level() {
                 Ok(level) => samples.push(Sample::new(Reading::Light(n as u8), i32::from(level))),
+                Err(_) => errors += 1,
+            }
+        }
+        for (n, ir) in d.infrared.iter_mut().enumerate() {
+            match ir.read_deci_db() {
+                Ok(db) => samples.push(Sample::new(Reading::Infrared(n as u8), i32::from(db))),
                 Err(_) => errors += 1,
             }
         }
@@ -1158,10 +1219,11 @@ mod tests {
                 ("imu.gz", 1.0),
                 ("light_left", 1000.0),
                 ("light_right", 0.0),
+                ("ir_left", 10.0),
+                ("ir_right", 0.0),
                 ("rssi", -63.4),
                 ("mic", 70.0),
                 ("temp", 25.0),
-                ("mcu_temp", 41.26),
             ],
         ));
         let f = a.sample(42);
@@ -1177,17 +1239,56 @@ mod tests {
         assert_eq!(count(&b, &f, Reading::RangeMm(2)), 1999);
         assert_eq!(count(&b, &f, Reading::Bump(0)), 1);
         assert_eq!(count(&b, &f, Reading::Accel(Axis::X)), 0);
-        assert_eq!(count(&b, &f, Reading::Accel(Axis::Z)), 8192, "1 g at ±4 g");
         // 1 rad/s = 57.296 °/s · 65.5 counts per °/s = 3752.9.
         assert!((count(&b, &f, Reading::Gyro(Axis::Z)) - 3753).abs() <= 1);
         assert_eq!(count(&b, &f, Reading::Light(0)), 500, "1000 of 2000 lux");
         assert_eq!(count(&b, &f, Reading::Light(1)), 0);
+        // 10 mW/m² is 20 dB over the 0.1 mW/m² threshold.
+        assert!((count(&b, &f, Reading::Infrared(0)) - 200).abs() <= 1);
+        assert_eq!(count(&b, &f, Reading::Infrared(1)), 0, "no carrier");
         assert_eq!(count(&b, &f, Reading::RfPower), -63);
         // 70 dB SPL is 20 dB under full swing: a tenth of it.
         assert!((count(&b, &f, Reading::Sound) - 100).abs() <= 1);
         assert_eq!(count(&b, &f, Reading::Temperature(0)), 250);
-        assert_eq!(count(&b, &f, Reading::McuTemperature), 413);
         assert_eq!(a.clamped_inputs(), 0);
+    }
+
+    #[test]
+    fn infrared_strength_reaches_the_frame_in_decibels_within_its_range() {
+        let channels = twin_channels();
+        let b = body();
+        let mut a = adapter();
+        let (l, r) = (
+            b.wiring.sensor_channel(Reading::Infrared(0)).expect("wired"),
+            b.wiring.sensor_channel(Reading::Infrared(1)).expect("wired"),
+        );
+        let span = (b.schema.sensors[l].min, b.schema.sensors[l].max);
+        assert_eq!(span, (0, IR_RECEIVER.span_deci_db));
+        assert_eq!(span, (b.schema.sensors[r].min, b.schema.sensors[r].max));
+        // Each tenfold step in irradiance is 10 dB: 100 counts.
+        let mut last = None;
+        for (mw_m2, expected) in [(0.1, 0), (1.0, 100), (31.6, 250), (1000.0, 400)] {
+            a.present(&frame(&channels, &[("ir_left", mw_m2), ("ir_right", mw_m2)]));
+            let f = a.sample(1);
+            for c in [l, r] {
+                assert!(
+                    (i32::from(f.counts[c]) - expected).abs() <= 1,
+                    "{mw_m2} mW/m² read {}, expected {expected}",
+                    f.counts[c]
+                );
+            }
+            assert!(last.is_none_or(|p| f.counts[l] > p));
+            last = Some(f.counts[l]);
+        }
+        assert_eq!(a.clamped_inputs(), 0);
+        // Past saturation the part tops out and the value is counted; a
+        // negative or non-finite irradiance reads no carrier.
+        for (mw_m2, expected) in [(1.0e6, span.1), (-1.0, 0), (f32::NAN, 0)] {
+            a.present(&frame(&channels, &[("ir_left", mw_m2)]));
+            let f = a.sample(2);
+            assert_eq!(f.counts[l], expected, "{mw_m2} mW/m²");
+        }
+        assert_eq!(a.clamped_inputs(), 3);
     }
 
     fn mpu6050_g() -> f32 {
@@ -1473,11 +1574,11 @@ mod tests {
             Unit::RadiansPerSecond => (-5.0f32..5.0).boxed(),
             Unit::Metres => (0.0f32..3.9).boxed(),
             Unit::Lux => (0.0f32..2000.0).boxed(),
+            Unit::MilliwattsPerSquareMetre => (0.0f32..5000.0).boxed(),
             Unit::Dbm => (-120.0f32..0.0).boxed(),
             Unit::DbSpl => (10.0f32..89.0).boxed(),
             Unit::Celsius => (-30.0f32..80.0).boxed(),
             Unit::Switch => prop_oneof![Just(0.0f32), Just(1.0f32)].boxed(),
-            _ => (0.0f32..100.0).boxed(),
         }
     }
 

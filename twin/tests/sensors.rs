@@ -4,7 +4,7 @@ mod common;
 
 use common::{SUBSTEPS_PER_TICK, drive, world};
 use emergent_twin::world::config::{
-    LightKind, LightParams, MountPose, SensorKind, SensorMount, TofParams,
+    InfraredParams, LightKind, LightParams, MountPose, SensorKind, SensorMount, TofParams,
 };
 use emergent_twin::world::{ObstacleConfig, PlanarPose, World, WorldConfig};
 
@@ -264,6 +264,202 @@ fn the_directional_beacon_is_seen_only_inside_its_sector() {
     );
     let outside = at_angle(&mut w, 60.0);
     assert_eq!(outside, [0.0; 3], "outside all sectors");
+}
+
+/// The beams' summed intensity on the dock axis, mW/sr.
+fn on_axis_intensity_mw_sr(cfg: &WorldConfig) -> f32 {
+    cfg.dock
+        .lures
+        .beams
+        .iter()
+        .filter(|b| b.centre_deg.abs() <= b.half_width_deg)
+        .map(|b| b.intensity_mw_sr)
+        .sum()
+}
+
+/// A pose `r` metres from the dock at bearing `deg` off its axis, facing the
+/// dock turned by `turn_deg` (positive turns the robot left, which puts the
+/// dock on its right).
+fn facing_dock(cfg: &WorldConfig, r: f32, deg: f32, turn_deg: f32) -> PlanarPose {
+    let dock = cfg.dock.pose;
+    let a = (dock.yaw_deg + deg).to_radians();
+    PlanarPose::new(
+        dock.x_m + r * a.cos(),
+        dock.y_m + r * a.sin(),
+        dock.yaw_deg + deg + 180.0 + turn_deg,
+    )
+}
+
+fn ir_pair(w: &World) -> (f32, f32) {
+    (reading(w, "ir_left"), reading(w, "ir_right"))
+}
+
+#[test]
+fn infrared_strength_falls_with_the_inverse_square_of_distance() {
+    // Law: irradiance from a point emitter is E = I / d² on its axis, so
+    // 1/√E grows linearly with distance, with slope 1/√I.
+    let mut cfg = quiet();
+    let height_m = cfg.dock.lures.led_height_m;
+    cfg.sensors.mounts.push(SensorMount {
+        id: "ir_level".into(),
+        kind: SensorKind::Infrared(InfraredParams::default()),
+        pose: MountPose {
+            z_m: height_m,
+            ..MountPose::default()
+        },
+    });
+    let intensity = on_axis_intensity_mw_sr(&cfg);
+    let dock_x = cfg.dock.pose.x_m;
+    let mut w = world(cfg.clone(), 1);
+    let mut points = Vec::new();
+    for d in [0.5f32, 1.0, 2.0] {
+        place(&mut w, facing_dock(&cfg, d, 0.0, 0.0));
+        let e = reading(&w, "ir_level");
+        assert!(e > 0.0, "no signal at {d} m");
+        points.push((dock_x + d, 1.0 / e.sqrt()));
+    }
+    let (x0, y0) = points[0];
+    let (x2, y2) = points[2];
+    let slope = (y2 - y0) / (x2 - x0);
+    assert!(
+        (slope * intensity.sqrt() - 1.0).abs() < 0.01,
+        "slope {slope} vs 1/√I = {}",
+        1.0 / intensity.sqrt()
+    );
+    let (x1, y1) = points[1];
+    let on_line = y0 + slope * (x1 - x0);
+    assert!(
+        (y1 - on_line).abs() / y1 < 0.005,
+        "1/√E at 1 m: {y1} vs {on_line}"
+    );
+    // With its noise on, the receiver stays within a few per cent of the law.
+    cfg.sensors.noise_enabled = true;
+    let mut w = world(cfg.clone(), 3);
+    place(&mut w, facing_dock(&cfg, 1.0, 0.0, 0.0));
+    let noisy = reading(&w, "ir_level");
+    let law = 1.0 / (on_line * on_line);
+    assert!((noisy - law).abs() / law < 0.1, "noisy {noisy} vs {law}");
+}
+
+#[test]
+fn the_infrared_receiver_on_the_docks_side_reads_more() {
+    // Law: each receiver's response falls with the cosine of the angle off
+    // its axis; with the receivers yawed ±θ, the one turned towards the dock
+    // sees it nearer its axis and reads more.
+    let cfg = quiet();
+    let mut w = world(cfg.clone(), 1);
+    place(&mut w, facing_dock(&cfg, 1.0, 0.0, 0.0));
+    let (l, r) = ir_pair(&w);
+    assert!(l > 0.0 && (l - r).abs() / l < 0.05, "dock ahead: {l} vs {r}");
+    // Turned right, the dock is on the robot's left.
+    place(&mut w, facing_dock(&cfg, 1.0, 0.0, -30.0));
+    let (l, r) = ir_pair(&w);
+    assert!(l > 1.5 * r, "dock on the left: left {l}, right {r}");
+    place(&mut w, facing_dock(&cfg, 1.0, 0.0, 30.0));
+    let (l, r) = ir_pair(&w);
+    assert!(r > 1.5 * l, "dock on the right: left {l}, right {r}");
+    // From off the axis too.
+    place(&mut w, facing_dock(&cfg, 1.0, 45.0, -30.0));
+    let (l, r) = ir_pair(&w);
+    assert!(l > 1.5 * r, "off axis, dock on the left: left {l}, right {r}");
+}
+
+#[test]
+fn room_lights_do_not_reach_the_infrared_receivers() {
+    // Law: the receivers demodulate the dock's carrier; a lamp or a window
+    // is not modulated at it, so switching them changes no infrared
+    // reading, while the photodiodes see the change.
+    let mut cfg = WorldConfig::default();
+    cfg.arena.obstacles.clear();
+    let mut lit = world(cfg.clone(), 5);
+    let mut dark = world(cfg.clone(), 5);
+    for id in ["lamp", "window"] {
+        assert!(dark.set_light(id, false).is_ok());
+    }
+    for (r, deg, turn) in [(0.5, 0.0, 0.0), (1.0, 30.0, -20.0), (2.0, -20.0, 10.0)] {
+        let pose = facing_dock(&cfg, r, deg, turn);
+        place(&mut lit, pose);
+        place(&mut dark, pose);
+        let (a, b) = (ir_pair(&lit), ir_pair(&dark));
+        assert!(a.0 > 0.0 && a.1 > 0.0, "no signal at {pose:?}");
+        for (x, y) in [(a.0, b.0), (a.1, b.1)] {
+            assert!(
+                (x - y).abs() <= 1.0e-6 * x,
+                "lights changed infrared at {pose:?}: {x} vs {y}"
+            );
+        }
+        let light = |w: &World| reading(w, "light_left") + reading(w, "light_right");
+        assert!(
+            light(&lit) > light(&dark) + 1.0,
+            "the photodiodes should see the lights at {pose:?}"
+        );
+    }
+}
+
+#[test]
+fn an_obstacle_in_the_line_of_sight_blocks_the_infrared_beacon() {
+    // Law: infrared does not pass through an opaque body: a box between the
+    // dock's emitter and the receivers leaves them nothing.
+    let cfg = quiet();
+    let mut w = world(cfg.clone(), 1);
+    let pose = facing_dock(&cfg, 1.2, 0.0, 0.0);
+    place(&mut w, pose);
+    let (l, r) = ir_pair(&w);
+    assert!(l > 0.0 && r > 0.0, "open line of sight: {l}, {r}");
+    let added = w.add_obstacle(ObstacleConfig {
+        id: "screen".into(),
+        pose: PlanarPose::new(cfg.dock.pose.x_m + 0.6, cfg.dock.pose.y_m, 0.0),
+        shape: emergent_twin::world::config::ObstacleShape::Box {
+            size_x_m: 0.05,
+            size_y_m: 0.4,
+            height_m: 0.3,
+        },
+        friction: 0.5,
+    });
+    assert!(added.is_ok());
+    place(&mut w, pose);
+    assert_eq!(ir_pair(&w), (0.0, 0.0));
+}
+
+#[test]
+fn the_infrared_beacon_reaches_the_room_in_front_of_the_dock() {
+    // Law: with a wide flood beam and the inverse square, every place in
+    // front of the dock gets the carrier above the receivers' threshold
+    // (0.1 mW/m²), and along any ray from the dock it falls with distance.
+    let mut cfg = quiet();
+    cfg.arena.size_x_m = 3.0;
+    cfg.arena.size_y_m = 3.0;
+    cfg.dock.pose = PlanarPose::new(-1.2, 0.0, 0.0);
+    let mut w = world(cfg.clone(), 1);
+    let strongest = |w: &World| {
+        let (l, r) = ir_pair(w);
+        l.max(r)
+    };
+    for deg in [-60.0f32, -30.0, 0.0, 30.0, 60.0] {
+        let mut last = f32::INFINITY;
+        for r in [0.4f32, 0.8, 1.2, 1.6] {
+            let pose = facing_dock(&cfg, r, deg, 0.0);
+            if pose.x_m.abs() > 1.35 || pose.y_m.abs() > 1.35 {
+                continue;
+            }
+            place(&mut w, pose);
+            let e = strongest(&w);
+            assert!(e > 0.1, "{e} mW/m² at {r} m, {deg}°");
+            assert!(e < last, "not falling at {r} m, {deg}°: {e} after {last}");
+            last = e;
+        }
+    }
+    // The far corners, facing the dock, still hear it.
+    for (x, y) in [(1.3f32, 1.3f32), (1.3, -1.3), (0.0, 1.3)] {
+        let dx = cfg.dock.pose.x_m - x;
+        let dy = cfg.dock.pose.y_m - y;
+        place(
+            &mut w,
+            PlanarPose::new(x, y, dy.atan2(dx).to_degrees()),
+        );
+        let e = strongest(&w);
+        assert!(e > 0.1, "{e} mW/m² at ({x}, {y})");
+    }
 }
 
 #[test]

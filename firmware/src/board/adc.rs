@@ -1,5 +1,6 @@
 //! A small ADC trait of our own, and the analogue parts read through it:
-//! photodiodes, a linear temperature sensor and a microphone envelope.
+//! photodiodes, a linear temperature sensor, a microphone envelope and a
+//! demodulating infrared receiver's strength output.
 //!
 //! embedded-hal 1.0 has no ADC trait, so [`Adc`] is the seam: the ESP32-C3
 //! binary implements it over esp-hal's one-shot ADC, the rig over a virtual
@@ -16,7 +17,11 @@
 //!   analogue sensor (MCP9700A / TMP36 class: `V = offset + slope · T`).
 //!   A linear part is chosen over an NTC because it converts with one
 //!   multiply and one divide, needs no logarithm or table on the tick path,
-//!   and its datasheet accuracy (±2 °C) is all a homeostatic body needs.
+//!   and its datasheet accuracy (±2 °C) is all a homeostatic body needs;
+//! - infrared carrier strength is in **tenths of a dB above the receiver's
+//!   threshold**, from a logarithmic detector's output
+//!   (`V = floor + slope · dB`): one linear conversion again, and a log
+//!   reading spans a room (a hundredfold in distance is 40 dB) on one scale.
 //!
 //! Invariants:
 //! - a raw value above [`Adc::full_scale`] is clamped to it, never trusted;
@@ -134,6 +139,26 @@ pub const TEMPERATURE_MIN_DECI_C: i16 = -400;
 /// Highest temperature the reference parts are specified for, in 0.1 °C.
 pub const TEMPERATURE_MAX_DECI_C: i16 = 1250;
 
+/// `raw` (clamped to `full_scale`) through `V = offset + slope · x`, as `x`
+/// in the sensor's tenths, clamped to `lo..=hi`.
+fn linear_tenths<E>(
+    raw: u16,
+    full_scale: u16,
+    full_scale_mv: u16,
+    offset_uv: i32,
+    uv_per_tenth: i32,
+    (lo, hi): (i16, i16),
+) -> Result<i16, AdcError<E>> {
+    if full_scale == 0 || uv_per_tenth == 0 {
+        return Err(AdcError::ZeroScale);
+    }
+    let raw = i64::from(raw.min(full_scale));
+    let uv = raw * i64::from(full_scale_mv) * 1000 / i64::from(full_scale);
+    let tenths = (uv - i64::from(offset_uv)) / i64::from(uv_per_tenth);
+    // Clamped into an i16 range, so the cast cannot truncate.
+    Ok(tenths.clamp(i64::from(lo), i64::from(hi)) as i16)
+}
+
 /// A linear temperature sensor on one ADC input, read in 0.1 °C.
 #[derive(Debug)]
 pub struct LinearTemperature<A> {
@@ -157,19 +182,80 @@ impl<A: Adc> LinearTemperature<A> {
     /// specified range `TEMPERATURE_MIN_DECI_C..=TEMPERATURE_MAX_DECI_C`.
     pub fn read_deci_celsius(&mut self) -> Result<i16, AdcError<A::Error>> {
         let raw = self.adc.read_raw().map_err(AdcError::Adc)?;
-        let full_scale = self.adc.full_scale();
-        if full_scale == 0 || self.sensor.uv_per_decidegree == 0 {
-            return Err(AdcError::ZeroScale);
+        linear_tenths(
+            raw,
+            self.adc.full_scale(),
+            self.full_scale_mv,
+            self.sensor.offset_uv,
+            self.sensor.uv_per_decidegree,
+            (TEMPERATURE_MIN_DECI_C, TEMPERATURE_MAX_DECI_C),
+        )
+    }
+
+    /// Gives the ADC input back.
+    pub fn release(self) -> A {
+        self.adc
+    }
+}
+
+/// A demodulating infrared receiver's strength output: a photodiode, a
+/// band-pass at the carrier and a logarithmic envelope detector, so the
+/// output voltage rises linearly with the carrier's strength in dB:
+/// `V = floor + slope · (dB above threshold)`, flat at `floor` at or below
+/// the threshold and flat again at `span` above it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LogDetector {
+    /// Output with no carrier, or one at or below the threshold, in µV.
+    pub floor_uv: i32,
+    /// Output change per 0.1 dB of carrier strength, in µV.
+    pub uv_per_deci_db: i32,
+    /// Strength above the threshold at which the output saturates, 0.1 dB.
+    pub span_deci_db: i16,
+}
+
+impl LogDetector {
+    /// A 38 kHz receiver front end with an RSSI-style output: 200 mV with
+    /// no carrier, 40 mV/dB, 50 dB of range (2.2 V at the top, inside an
+    /// ESP32-C3 input at 11 dB attenuation).
+    pub const IR_38KHZ: Self = Self {
+        floor_uv: 200_000,
+        uv_per_deci_db: 4_000,
+        span_deci_db: 500,
+    };
+}
+
+/// A demodulating infrared receiver on one ADC input, read as carrier
+/// strength in 0.1 dB above its threshold, `0..=span_deci_db`.
+#[derive(Debug)]
+pub struct IrReceiver<A> {
+    adc: A,
+    full_scale_mv: u16,
+    detector: LogDetector,
+}
+
+impl<A: Adc> IrReceiver<A> {
+    /// `full_scale_mv` is the input voltage at the ADC's full-scale code.
+    pub fn new(adc: A, full_scale_mv: u16, detector: LogDetector) -> Self {
+        Self {
+            adc,
+            full_scale_mv,
+            detector,
         }
-        let raw = i64::from(raw.min(full_scale));
-        let uv = raw * i64::from(self.full_scale_mv) * 1000 / i64::from(full_scale);
-        let deci =
-            (uv - i64::from(self.sensor.offset_uv)) / i64::from(self.sensor.uv_per_decidegree);
-        let deci = deci.clamp(
-            i64::from(TEMPERATURE_MIN_DECI_C),
-            i64::from(TEMPERATURE_MAX_DECI_C),
-        );
-        Ok(deci as i16)
+    }
+
+    /// Carrier strength in tenths of a dB above the receiver's threshold:
+    /// 0 with no carrier (or a dead, grounded output), `span_deci_db` at
+    /// saturation.
+    pub fn read_deci_db(&mut self) -> Result<i16, AdcError<A::Error>> {
+        let raw = self.adc.read_raw().map_err(AdcError::Adc)?;
+        linear_tenths(
+            raw,
+            self.adc.full_scale(),
+            self.full_scale_mv,
+            self.detector.floor_uv,
+            self.detector.uv_per_deci_db,
+            (0, self.detector.span_deci_db.max(0)),
+        )
     }
 
     /// Gives the ADC input back.
@@ -341,6 +427,44 @@ mod tests {
         };
         let mut t = LinearTemperature::new(ScriptedAdc::new(4095, &[100]), 2500, flat);
         assert_eq!(t.read_deci_celsius(), Err(AdcError::ZeroScale));
+    }
+
+    #[test]
+    fn ir_receiver_reads_decibels_above_its_threshold() {
+        // IR_38KHZ: V = 200 mV + 40 mV/dB. With a 2500 mV full scale on 12
+        // bits (0.6105 mV per code): code 328 is 200.2 mV, the floor (0 dB);
+        // 1000 mV is 20.0 dB, code 1638 (1000.0 mV); 2200 mV is the 50 dB
+        // top, code 3604 (2200.1 mV).
+        let mut ir = IrReceiver::new(
+            ScriptedAdc::new(4095, &[328, 1638, 3604]),
+            2500,
+            LogDetector::IR_38KHZ,
+        );
+        assert_eq!(ir.read_deci_db(), Ok(0));
+        assert_eq!(ir.read_deci_db(), Ok(200));
+        assert_eq!(ir.read_deci_db(), Ok(500));
+    }
+
+    #[test]
+    fn ir_receiver_holds_to_its_span_at_both_ends() {
+        // A grounded output (0 V, under the floor) reads no carrier; a rail
+        // (2500 mV, over the top) reads saturation, not 57.5 dB.
+        let mut ir = IrReceiver::new(
+            ScriptedAdc::new(4095, &[0, 4095, u16::MAX]),
+            2500,
+            LogDetector::IR_38KHZ,
+        );
+        assert_eq!(ir.read_deci_db(), Ok(0));
+        assert_eq!(ir.read_deci_db(), Ok(500));
+        assert_eq!(ir.read_deci_db(), Ok(500));
+        let flat = LogDetector {
+            uv_per_deci_db: 0,
+            ..LogDetector::IR_38KHZ
+        };
+        let mut ir = IrReceiver::new(ScriptedAdc::new(4095, &[100]), 2500, flat);
+        assert_eq!(ir.read_deci_db(), Err(AdcError::ZeroScale));
+        let mut ir = IrReceiver::new(ScriptedAdc::new(4095, &[]), 2500, LogDetector::IR_38KHZ);
+        assert_eq!(ir.read_deci_db(), Err(AdcError::Adc(Exhausted)));
     }
 
     #[test]

@@ -44,6 +44,9 @@ pub const SOUND: ChannelKind = ChannelKind(0x000B);
 pub const MAGNETIC_FIELD: ChannelKind = ChannelKind(0x000C);
 /// Electrical contact with a charger (dock pins), as a level.
 pub const CHARGE_CONTACT: ChannelKind = ChannelKind(0x000D);
+/// Strength of a modulated infrared carrier at a demodulating receiver
+/// (room light, unmodulated, does not count).
+pub const INFRARED: ChannelKind = ChannelKind(0x000E);
 
 /// A drive motor: a signed command, sign = direction.
 pub const MOTOR: ChannelKind = ChannelKind(0x0101);
@@ -53,7 +56,7 @@ pub const LED: ChannelKind = ChannelKind(0x0102);
 pub const BUZZER: ChannelKind = ChannelKind(0x0103);
 
 /// Every kind above, for tables and uniqueness checks.
-pub const ALL: [ChannelKind; 16] = [
+pub const ALL: [ChannelKind; 17] = [
     VOLTAGE,
     CURRENT,
     RANGE,
@@ -67,6 +70,7 @@ pub const ALL: [ChannelKind; 16] = [
     SOUND,
     MAGNETIC_FIELD,
     CHARGE_CONTACT,
+    INFRARED,
     MOTOR,
     LED,
     BUZZER,

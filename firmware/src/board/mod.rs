@@ -10,7 +10,7 @@
 //!
 //! Shape:
 //! - one file per part: [`adc`] (photodiodes, temperature sensor,
-//!   microphone), [`ina219`] (battery power monitor), [`mpu6050`] (IMU),
+//!   microphone, infrared receivers), [`ina219`] (battery power monitor), [`mpu6050`] (IMU),
 //!   [`tof`] (VL53L1X-class range sensor), [`bumper`], [`motor`], [`led`];
 //! - each I²C driver exposes its register map as a public `regs` module, so
 //!   the rig's virtual devices answer at the same addresses without a second
@@ -45,7 +45,8 @@ pub mod tof;
 pub mod wiring;
 
 pub use adc::{
-    Adc, AdcError, LightPolarity, LinearSensor, LinearTemperature, Microphone, Photodiode,
+    Adc, AdcError, IrReceiver, LightPolarity, LinearSensor, LinearTemperature, LogDetector,
+    Microphone, Photodiode,
 };
 pub use bumper::{Bumper, BumperError, ContactPolarity};
 pub use ina219::{BusRange, Ina219, Ina219Config, Ina219ConfigError, Ina219Error, PowerSample};

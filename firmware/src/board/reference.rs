@@ -4,18 +4,25 @@
 //! The reference robot is a two-wheeled differential drive on an ESP32-C3
 //! with: an INA219 on the 1S battery (50 mΩ shunt), three VL53L1X ranging
 //! front-left, front and front-right, a front bump switch, an MPU-6050, two
-//! photodiodes angled left and right, the radio's RSSI, a microphone, an
-//! MCP9700A on the chassis, the MCU's die sensor, two DRV8833-driven gear
-//! motors and an RGB LED.
+//! photodiodes angled left and right, two demodulating infrared receivers
+//! angled left and right (the dock's modulated beacon, which room light
+//! does not swamp), the radio's RSSI, a microphone, an MCP9700A on the
+//! chassis, two DRV8833-driven gear motors and an RGB LED.
+//!
+//! The board carries more than the body uses: the IMU's z axis (gravity on
+//! a flat floor) and the MCU's die sensor (self-heating) still convert, but
+//! no channel is wired to them.
 //!
 //! Channel ranges are exactly what the drivers output with the part
 //! settings given here ([`POWER_MONITOR`], [`IMU_ACCEL`], [`IMU_GYRO`],
-//! [`tof::regs::MAX_RANGE_MM`], per mille levels, 0.1 °C temperatures), so
-//! a count outside a range is a fault, never a normal reading.
+//! [`tof::regs::MAX_RANGE_MM`], [`IR_RECEIVER`], per mille levels, 0.1 °C
+//! temperatures), so a count outside a range is a fault, never a normal
+//! reading.
 //!
 //! Mount angles are degrees counter-clockwise from straight ahead (left
-//! positive), seen from above. Channels of one kind that share a mount
-//! (accel x and z) are told apart by order.
+//! positive), seen from above. No two channels share a descriptor (kind,
+//! range, rate, mount, place bins), so the organism's order-independent
+//! keys tell every channel apart.
 //!
 //! What it must not know: the organism's couplings, parameters or drives.
 //!
@@ -23,6 +30,7 @@
 //! build too small for it gets a [`ReferenceBodyError`], never a panic or a
 //! truncated body.
 
+use crate::board::adc::LogDetector;
 use crate::board::ina219::{BusRange, Calibration, Ina219Config};
 use crate::board::kinds;
 use crate::board::mpu6050::{AccelRange, GyroRange};
@@ -48,6 +56,8 @@ pub const POWER_MONITOR: Ina219Config = Ina219Config {
 pub const IMU_ACCEL: AccelRange = AccelRange::G4;
 /// Reference gyroscope range: ±500 °/s covers a spin in place.
 pub const IMU_GYRO: GyroRange = GyroRange::Dps500;
+/// The infrared receivers' front end: 0.1 dB counts over a 50 dB span.
+pub const IR_RECEIVER: LogDetector = LogDetector::IR_38KHZ;
 /// Microphone samples per tick.
 pub const MIC_SAMPLES: u16 = 32;
 
@@ -108,6 +118,7 @@ const RANGE_MAX: i16 = tof::regs::MAX_RANGE_MM as i16;
 const LEVEL: i16 = crate::board::adc::LEVEL_MAX as i16;
 const T_MIN: i16 = crate::board::adc::TEMPERATURE_MIN_DECI_C;
 const T_MAX: i16 = crate::board::adc::TEMPERATURE_MAX_DECI_C;
+const IR_MAX: i16 = IR_RECEIVER.span_deci_db;
 /// ±32767 · 100 µA, truncated: what the current register can say.
 const CURRENT_MAX_MA: i16 = 3276;
 
@@ -133,8 +144,10 @@ const fn sensor(
 }
 
 /// Battery and IMU refresh every tick at up to 30 Hz; the VL53L1X at a
-/// 50 ms timing budget gives 20 Hz; light and RSSI change slowly and feed
-/// place cells; temperatures are slow.
+/// 50 ms timing budget gives 20 Hz; the infrared receivers, mounted ±40°
+/// so their cosine responses overlap ahead, settle in 50 ms (20 Hz); light,
+/// infrared and RSSI change slowly with place and feed place cells;
+/// temperatures are slow.
 const SENSOR_SPECS: [SensorSpec; SENSORS] = [
     sensor(
         "battery_mv",
@@ -209,15 +222,6 @@ const SENSOR_SPECS: [SensorSpec; SENSORS] = [
         Reading::Accel(Axis::Y),
     ),
     sensor(
-        "accel_z",
-        kinds::ACCELERATION,
-        (RAW_MIN, RAW_MAX),
-        30,
-        0,
-        0,
-        Reading::Accel(Axis::Z),
-    ),
-    sensor(
         "gyro_z",
         kinds::ANGULAR_RATE,
         (RAW_MIN, RAW_MAX),
@@ -245,6 +249,24 @@ const SENSOR_SPECS: [SensorSpec; SENSORS] = [
         Reading::Light(1),
     ),
     sensor(
+        "ir_l",
+        kinds::INFRARED,
+        (0, IR_MAX),
+        20,
+        40,
+        6,
+        Reading::Infrared(0),
+    ),
+    sensor(
+        "ir_r",
+        kinds::INFRARED,
+        (0, IR_MAX),
+        20,
+        -40,
+        6,
+        Reading::Infrared(1),
+    ),
+    sensor(
         "rf_rssi",
         kinds::RF_POWER,
         (-127, 0),
@@ -270,15 +292,6 @@ const SENSOR_SPECS: [SensorSpec; SENSORS] = [
         0,
         0,
         Reading::Temperature(0),
-    ),
-    sensor(
-        "mcu_temp",
-        kinds::DIE_TEMPERATURE,
-        (T_MIN, T_MAX),
-        1,
-        0,
-        0,
-        Reading::McuTemperature,
     ),
 ];
 
@@ -461,6 +474,7 @@ mod tests {
         assert_eq!(channel(&b, Reading::Light(0)).max, 1000);
         assert_eq!(channel(&b, Reading::Bump(0)).max, 1);
         assert_eq!(channel(&b, Reading::Temperature(0)).min, -400);
+        assert_eq!(channel(&b, Reading::Infrared(0)).max, 500);
     }
 
     #[test]
@@ -489,19 +503,37 @@ mod tests {
         }
         for t in [T_MIN, T_MAX] {
             assert!(inside(Reading::Temperature(0), i32::from(t)));
-            assert!(inside(Reading::McuTemperature, i32::from(t)));
+        }
+        for n in [0, 1] {
+            assert!(inside(Reading::Infrared(n), 0));
+            assert!(inside(Reading::Infrared(n), i32::from(IR_RECEIVER.span_deci_db)));
         }
         assert!(inside(Reading::Bump(0), 0) && inside(Reading::Bump(0), 1));
         assert!(inside(Reading::RfPower, -127) && inside(Reading::RfPower, 0));
     }
 
     #[test]
-    fn ranges_and_photodiodes_are_told_apart_by_mount() {
+    fn ranges_photodiodes_and_infrared_receivers_are_told_apart_by_mount() {
         let b = body();
         let mounts = [0, 1, 2].map(|n| channel(&b, Reading::RangeMm(n)).mount_deg);
         assert_eq!(mounts, [30, 0, -30]);
         assert_eq!(channel(&b, Reading::Light(0)).mount_deg, 45);
         assert_eq!(channel(&b, Reading::Light(1)).mount_deg, -45);
+        assert_eq!(channel(&b, Reading::Infrared(0)).mount_deg, 40);
+        assert_eq!(channel(&b, Reading::Infrared(1)).mount_deg, -40);
+        assert_eq!(channel(&b, Reading::Infrared(1)).kind, kinds::INFRARED);
+    }
+
+    #[test]
+    fn no_two_channels_share_a_descriptor() {
+        let b = body();
+        let key = |s: &SensorChannel| (s.kind, s.min, s.max, s.rate_hz, s.mount_deg, s.place_bins);
+        let sensors = &b.schema.sensors;
+        for (i, a) in sensors.iter().enumerate() {
+            for (j, other) in sensors.iter().enumerate().skip(i + 1) {
+                assert_ne!(key(a), key(other), "channels {i} and {j}");
+            }
+        }
     }
 
     #[test]
@@ -510,7 +542,7 @@ mod tests {
         for (i, s) in b.schema.sensors.iter().enumerate() {
             let slow = matches!(
                 b.wiring.sensor(i),
-                Some(Reading::Light(_) | Reading::RfPower)
+                Some(Reading::Light(_) | Reading::Infrared(_) | Reading::RfPower)
             );
             assert_eq!(s.place_bins > 0, slow, "channel {i}");
             assert!(s.place_bins == 0 || (5..=6).contains(&s.place_bins));

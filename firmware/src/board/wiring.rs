@@ -93,6 +93,8 @@ pub enum Reading {
     RfPower,
     /// Microphone level, per mille of ADC full scale.
     Sound,
+    /// Infrared carrier strength at receiver `n`, 0.1 dB above its threshold.
+    Infrared(u8),
 }
 
 /// One output the actuator channels can drive.

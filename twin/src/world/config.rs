@@ -573,7 +573,7 @@ impl Default for SoftStopConfig {
     }
 }
 
-/// One sector of the directional beacon.
+/// One infrared beam of the dock (all beams share one modulated carrier).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct BeamConfig {
@@ -609,7 +609,9 @@ pub struct LureConfig {
     pub led_intensity_cd: f32,
     /// Mast height, metres.
     pub led_height_m: f32,
-    /// Directional beams (emitted from the mast, along the dock axis).
+    /// Infrared beams, emitted from the mast about the dock axis: a wide
+    /// flood that reaches the whole room and narrow sectors that mark the
+    /// approach.
     pub beams: Vec<BeamConfig>,
     /// RF beacon transmit power, dBm.
     pub rf_tx_power_dbm: f32,
@@ -643,6 +645,15 @@ impl Default for LureConfig {
             led_intensity_cd: 3.0,
             led_height_m: 0.12,
             beams: vec![
+                // Five 940 nm LEDs fanned over the front, driven with the
+                // 38 kHz carrier: flat over ±60°, half power at ±90°.
+                BeamConfig {
+                    name: "flood".into(),
+                    centre_deg: 0.0,
+                    half_width_deg: 60.0,
+                    edge_deg: 60.0,
+                    intensity_mw_sr: 100.0,
+                },
                 BeamConfig {
                     name: "left".into(),
                     centre_deg: 20.0,
@@ -780,6 +791,16 @@ impl Default for SensorsConfig {
                     SensorKind::Beacon(BeaconParams::default()),
                     at(0.07, 0.0, 0.06, 0.0, 10.0),
                 ),
+                m(
+                    "ir_left",
+                    SensorKind::Infrared(InfraredParams::default()),
+                    at(0.061, 0.051, 0.06, 40.0, 0.0),
+                ),
+                m(
+                    "ir_right",
+                    SensorKind::Infrared(InfraredParams::default()),
+                    at(0.061, -0.051, 0.06, -40.0, 0.0),
+                ),
                 m("rssi", SensorKind::Rssi, at(0.0, 0.0, 0.06, 0.0, 0.0)),
                 m(
                     "mic",
@@ -842,6 +863,8 @@ pub enum SensorKind {
     Light(LightParams),
     /// Directional beacon receiver: mW/m² per beam.
     Beacon(BeaconParams),
+    /// Demodulating infrared receiver: the dock's beams' carrier, summed, mW/m².
+    Infrared(InfraredParams),
     /// RF received signal strength of the dock's beacon: dBm.
     Rssi,
     /// Microphone sound energy: dB SPL.
@@ -935,6 +958,29 @@ impl Default for BeaconParams {
         Self {
             half_fov_deg: 70.0,
             relative_noise: 0.03,
+        }
+    }
+}
+
+/// Demodulating infrared receiver parameters.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct InfraredParams {
+    /// Exponent `m` of the angular response `cosᵐ θ` (1: a bare photodiode's
+    /// cosine, half sensitivity at 60°; larger is narrower).
+    pub response_exponent: f32,
+    /// Relative noise of the carrier strength.
+    pub relative_noise: f32,
+    /// Standard deviation of the receiver's own additive noise, mW/m².
+    pub noise_floor_mw_m2: f32,
+}
+
+impl Default for InfraredParams {
+    fn default() -> Self {
+        Self {
+            response_exponent: 1.0,
+            relative_noise: 0.02,
+            noise_floor_mw_m2: 0.02,
         }
     }
 }
@@ -1415,6 +1461,17 @@ impl SensorKind {
                     "must be between 0 and 90",
                 )?;
                 non_negative(p.relative_noise, "sensors.beacon.relative_noise")
+            }
+            SensorKind::Infrared(p) => {
+                check(
+                    p.response_exponent.is_finite()
+                        && p.response_exponent > 0.0
+                        && p.response_exponent <= 16.0,
+                    "sensors.infrared.response_exponent",
+                    "must be above 0 and at most 16",
+                )?;
+                non_negative(p.relative_noise, "sensors.infrared.relative_noise")?;
+                non_negative(p.noise_floor_mw_m2, "sensors.infrared.noise_floor_mw_m2")
             }
             SensorKind::Microphone(p) => {
                 check(

@@ -177,6 +177,7 @@ enum Family {
     Imu(imu::Imu),
     Light(light::LightSensor),
     Beacon(beacon::BeaconReceiver),
+    Infrared(beacon::IrReceiver),
     Rssi(rf::Rssi),
     Mic(sound::Microphone),
     Temp(thermal::AirTemperature),
@@ -241,6 +242,10 @@ impl SensorSuite {
                     }
                     Family::Beacon(beacon::BeaconReceiver::new(p))
                 }
+                SensorKind::Infrared(p) => {
+                    channels.push(ch("", Unit::MilliwattsPerSquareMetre));
+                    Family::Infrared(beacon::IrReceiver::new(p))
+                }
                 SensorKind::Rssi => {
                     channels.push(ch("", Unit::Dbm));
                     Family::Rssi(rf::Rssi::new(world_seed))
@@ -289,6 +294,7 @@ impl SensorSuite {
                 Family::Imu(u) => out.extend_from_slice(&u.read(ctx, pose, s)),
                 Family::Light(u) => out.push(u.read(ctx, pose, s)),
                 Family::Beacon(u) => u.read(ctx, pose, s, out),
+                Family::Infrared(u) => out.push(u.read(ctx, pose, s)),
                 Family::Rssi(u) => out.push(u.read(ctx, pose, s)),
                 Family::Mic(u) => out.push(u.read(ctx, pose, s)),
                 Family::Temp(u) => out.push(u.read(ctx, pose, s)),
