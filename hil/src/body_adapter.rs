@@ -116,8 +116,8 @@ impl Default for FrontEnd {
     /// swing puts a quiet room (≈35 dB) near the floor and the motors
     /// (≈60 dB) at a few per cent; a 0.1 mW/m² infrared threshold (a
     /// demodulating receiver's usual sensitivity) and the detector's 50 dB
-    /// put the dock's beacon across a 3 m room (≈1–10 mW/m²) near the
-    /// middle of the scale and saturate only at the pins.
+    /// put the dock's beacon across a 3 m room (≈10–300 mW/m², 20–35 dB)
+    /// mid-scale, and a docked robot (≈3 W/m², 45 dB) still under the top.
     fn default() -> Self {
         Self {
             light_full_scale_lux: 2000.0,
@@ -1259,8 +1259,12 @@ mod tests {
         let b = body();
         let mut a = adapter();
         let (l, r) = (
-            b.wiring.sensor_channel(Reading::Infrared(0)).expect("wired"),
-            b.wiring.sensor_channel(Reading::Infrared(1)).expect("wired"),
+            b.wiring
+                .sensor_channel(Reading::Infrared(0))
+                .expect("wired"),
+            b.wiring
+                .sensor_channel(Reading::Infrared(1))
+                .expect("wired"),
         );
         let span = (b.schema.sensors[l].min, b.schema.sensors[l].max);
         assert_eq!(span, (0, IR_RECEIVER.span_deci_db));
@@ -1268,7 +1272,10 @@ mod tests {
         // Each tenfold step in irradiance is 10 dB: 100 counts.
         let mut last = None;
         for (mw_m2, expected) in [(0.1, 0), (1.0, 100), (31.6, 250), (1000.0, 400)] {
-            a.present(&frame(&channels, &[("ir_left", mw_m2), ("ir_right", mw_m2)]));
+            a.present(&frame(
+                &channels,
+                &[("ir_left", mw_m2), ("ir_right", mw_m2)],
+            ));
             let f = a.sample(1);
             for c in [l, r] {
                 assert!(

@@ -350,7 +350,10 @@ fn the_infrared_receiver_on_the_docks_side_reads_more() {
     let mut w = world(cfg.clone(), 1);
     place(&mut w, facing_dock(&cfg, 1.0, 0.0, 0.0));
     let (l, r) = ir_pair(&w);
-    assert!(l > 0.0 && (l - r).abs() / l < 0.05, "dock ahead: {l} vs {r}");
+    assert!(
+        l > 0.0 && (l - r).abs() / l < 0.05,
+        "dock ahead: {l} vs {r}"
+    );
     // Turned right, the dock is on the robot's left.
     place(&mut w, facing_dock(&cfg, 1.0, 0.0, -30.0));
     let (l, r) = ir_pair(&w);
@@ -361,7 +364,10 @@ fn the_infrared_receiver_on_the_docks_side_reads_more() {
     // From off the axis too.
     place(&mut w, facing_dock(&cfg, 1.0, 45.0, -30.0));
     let (l, r) = ir_pair(&w);
-    assert!(l > 1.5 * r, "off axis, dock on the left: left {l}, right {r}");
+    assert!(
+        l > 1.5 * r,
+        "off axis, dock on the left: left {l}, right {r}"
+    );
 }
 
 #[test]
@@ -453,10 +459,7 @@ fn the_infrared_beacon_reaches_the_room_in_front_of_the_dock() {
     for (x, y) in [(1.3f32, 1.3f32), (1.3, -1.3), (0.0, 1.3)] {
         let dx = cfg.dock.pose.x_m - x;
         let dy = cfg.dock.pose.y_m - y;
-        place(
-            &mut w,
-            PlanarPose::new(x, y, dy.atan2(dx).to_degrees()),
-        );
+        place(&mut w, PlanarPose::new(x, y, dy.atan2(dx).to_degrees()));
         let e = strongest(&w);
         assert!(e > 0.1, "{e} mW/m² at ({x}, {y})");
     }

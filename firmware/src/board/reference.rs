@@ -506,7 +506,10 @@ mod tests {
         }
         for n in [0, 1] {
             assert!(inside(Reading::Infrared(n), 0));
-            assert!(inside(Reading::Infrared(n), i32::from(IR_RECEIVER.span_deci_db)));
+            assert!(inside(
+                Reading::Infrared(n),
+                i32::from(IR_RECEIVER.span_deci_db)
+            ));
         }
         assert!(inside(Reading::Bump(0), 0) && inside(Reading::Bump(0), 1));
         assert!(inside(Reading::RfPower, -127) && inside(Reading::RfPower, 0));
