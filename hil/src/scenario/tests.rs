@@ -282,7 +282,7 @@ fn a_body_is_chosen_and_ordered_by_channel_name() {
     let names = s.signal_names();
     assert!(names.knows("light_r") && names.knows("action.motor_r"));
     assert!(!names.knows("range_f") && !names.knows("action.led_r"));
-    assert_eq!(s.body.sensor_indices(), vec![11, 0, 1]);
+    assert_eq!(s.body.sensor_indices(), vec![10, 0, 1]);
     let config = s.config::<16, 5>().expect("fits");
     assert_eq!(config.schema.sensors.len(), 3);
     assert_eq!(config.schema.actuators[0].name.as_str(), "motor_r");
