@@ -83,8 +83,8 @@ const TABLE: [(&str, &str, &str); 16] = [
     ),
     (
         "lures-masked",
-        "organism.ablations.masked_channels = [\"rf_rssi\", \"light_l\", \"light_r\"]",
-        "the dock's lures (RF, light) read mid-range: no gradient to follow",
+        "organism.ablations.masked_channels = [\"ir_l\", \"ir_r\", \"rf_rssi\", \"light_l\", \"light_r\"]",
+        "the dock's lures (IR, RF, light) read mid-range: no gradient to follow",
     ),
     (
         "forget-at-brownout",
