@@ -1,10 +1,16 @@
-//! The rig's errors, and which exit code each one means.
+//! The rig's errors, which exit code each one means, and how every rig
+//! command prints one.
 //!
 //! Exit codes (see [`crate::exit`]): 2 for bad input (a scenario, a body, a
 //! life-state file), 3 for the environment (files that cannot be written, a
 //! link that fails). An expectation that fails is not an error: it is a
 //! result, exit 1.
+//!
+//! What it must not know: the command line's parser. Invariant: a printed
+//! error is one `error:` line, then one `caused by:` line per source in the
+//! chain, then at most one `hint:` line.
 
+use std::io::Write;
 use std::path::PathBuf;
 
 use crate::exit;
@@ -52,6 +58,15 @@ pub enum RigError {
     /// `--backend` names no backend.
     #[error("{0}")]
     Backend(String),
+    /// `--shard` is not `i/n`.
+    #[error("{0}")]
+    Shard(String),
+    /// `rig flash` or `rig board-info` did not happen.
+    #[error(transparent)]
+    Flash(#[from] crate::flash::FlashError),
+    /// `rig dock-envelope` did not measure.
+    #[error(transparent)]
+    Envelope(#[from] crate::envelope::EnvelopeError),
     /// The serial line is too slow for this body at this tick rate.
     #[error(
         "the link budget is exceeded: the lockstep needs {utilisation_pct:.0} % of {baud} baud at {tick_hz} Hz (at most 50 %)"
@@ -108,12 +123,15 @@ impl RigError {
             | Self::Life { .. }
             | Self::BadRecording(_)
             | Self::Backend(_)
+            | Self::Shard(_)
             | Self::DefmtElf { .. }
             | Self::LinkBudget { .. } => exit::BAD_INPUT,
             Self::Port { .. } | Self::BoardEmu(_) => exit::ENVIRONMENT,
             Self::Link(e) if e.is_bad_input() => exit::BAD_INPUT,
             Self::Link(_) | Self::Record(_) | Self::Output { .. } => exit::ENVIRONMENT,
             Self::Sweep(e) => e.exit_code(),
+            Self::Flash(e) => e.exit_code(),
+            Self::Envelope(e) => e.exit_code(),
         }
     }
 
@@ -122,6 +140,11 @@ impl RigError {
         match self {
             Self::Scenario(e) => e.hint().map(str::to_owned),
             Self::Sweep(e) => Some(e.hint()),
+            Self::Flash(e) => Some(e.hint()),
+            Self::Envelope(e) => e.hint(),
+            Self::Shard(_) => Some(
+                "pass --shard i/n, 1-based with 1 <= i <= n: --shard 2/3 runs the second of three parts".into(),
+            ),
             Self::Input { .. } => Some("check the path; scenarios ship in scenarios/".into()),
             Self::Output { .. } => Some("choose a writable directory with --out".into()),
             Self::Life { .. } => {
@@ -150,5 +173,68 @@ impl RigError {
             ),
             _ => None,
         }
+    }
+}
+
+/// Prints `e` on stderr as every rig command does: the error, its causes,
+/// then the hint. A closed stderr is ignored: there is nowhere left to say it.
+pub fn report_error(e: &dyn std::error::Error, hint: Option<&str>) {
+    let _ = write_report(&mut std::io::stderr().lock(), e, hint);
+}
+
+/// Writes `e` to `out`: `error:`, one `caused by:` per source, `hint:`.
+///
+/// # Errors
+/// When `out` cannot be written.
+pub fn write_report(
+    out: &mut dyn Write,
+    e: &dyn std::error::Error,
+    hint: Option<&str>,
+) -> std::io::Result<()> {
+    writeln!(out, "error: {e}")?;
+    let mut source = e.source();
+    while let Some(cause) = source {
+        writeln!(out, "caused by: {cause}")?;
+        source = cause.source();
+    }
+    if let Some(hint) = hint {
+        writeln!(out, "hint: {hint}")?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn printed(e: &RigError) -> String {
+        let mut out = Vec::new();
+        write_report(&mut out, e, e.hint().as_deref()).expect("a Vec takes every byte");
+        String::from_utf8(out).expect("the report is UTF-8")
+    }
+
+    #[test]
+    fn a_report_is_the_error_then_its_causes_then_the_hint() {
+        let e = RigError::Output {
+            path: PathBuf::from("/read-only/out"),
+            source: std::io::Error::new(std::io::ErrorKind::PermissionDenied, "denied"),
+        };
+        assert_eq!(
+            printed(&e),
+            "error: /read-only/out: cannot write\ncaused by: denied\nhint: choose a writable directory with --out\n"
+        );
+    }
+
+    #[test]
+    fn a_bad_shard_is_bad_input_with_a_hint_about_shards() {
+        let Err(message) = crate::sweep::Shard::parse("3/2") else {
+            panic!("3/2 parsed as a shard");
+        };
+        let e = RigError::Shard(message);
+        assert_eq!(e.exit_code(), exit::BAD_INPUT);
+        let text = printed(&e);
+        assert!(text.starts_with("error: --shard \"3/2\""), "{text}");
+        assert!(text.contains("hint: pass --shard i/n"), "{text}");
+        assert!(!text.contains("--backend"), "{text}");
     }
 }

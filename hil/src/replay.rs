@@ -11,11 +11,9 @@ use std::path::Path;
 
 use emergent_firmware::frame::SensorFrame;
 
+use crate::backend::native_link;
 use crate::body_adapter::{ACTUATORS, SENSORS};
-use crate::cli::snapshot_ticks;
 use crate::error::RigError;
-use crate::link::Link;
-use crate::link::native::NativeLink;
 use crate::record;
 use crate::scenario::Scenario;
 
@@ -80,7 +78,8 @@ pub fn replay(path: &Path) -> Result<ReplayOutcome, RigError> {
             config.schema.fingerprint()
         )));
     }
-    let mut link = NativeLink::new(snapshot_ticks(&scenario))?;
+    // The recorded controller: the firmware, or the comparator that ran.
+    let mut link = native_link(&scenario)?;
     link.configure(&config)?;
     if let Some(blob) = &recording.meta.initial_life {
         link.restore_life(blob)?;

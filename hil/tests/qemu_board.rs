@@ -25,7 +25,8 @@ use emergent_hil::link::native::NativeLink;
 use emergent_hil::link::qemu::{self, QemuLink};
 use emergent_hil::link::serial::SerialOptions;
 use emergent_hil::link::{Boot, Link, LinkError, TickAnswer};
-use emergent_hil::lockstep::{self, Outputs, Progress, RunOptions};
+use emergent_hil::lockstep::{self, Outputs, RunOptions};
+use emergent_hil::progress::Progress;
 use emergent_hil::record::read_recording;
 use emergent_hil::scenario::Scenario;
 use emergent_hil::signals::{BoardLog, BoardLogLevel, EventKind};
@@ -274,7 +275,7 @@ fn native_and_qemu_give_the_same_actions_and_state_hash() {
         .expect("dock-approach loads")
         .with_overrides(Some(11), Some(10.0))
         .expect("overrides apply");
-    let ticks = emergent_hil::cli::snapshot_ticks(&scenario);
+    let ticks = scenario.run.snapshot_every_ticks();
     let mut native = NativeLink::new(ticks).expect("native link");
     let (native_actions, native_hash, native_logs) = run_recorded(&scenario, &mut native, "native");
     assert!(native_logs.is_empty(), "{native_logs:?}");

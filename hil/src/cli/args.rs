@@ -1,8 +1,11 @@
 //! The `rig` command line: definitions only, no logic.
 
+use std::num::NonZeroUsize;
 use std::path::PathBuf;
 
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Parser, Subcommand};
+
+use crate::flash::Chip;
 
 /// Runs the organism firmware in its digital twin.
 #[derive(Debug, Parser)]
@@ -105,7 +108,7 @@ pub enum Command {
         out: PathBuf,
     },
     /// Map a dock design's capture envelope: straight approaches over offset × heading × speed.
-    DockEnvelope(crate::envelope::DockEnvelopeArgs),
+    DockEnvelope(DockEnvelopeArgs),
     /// Life-state files.
     Life {
         /// What to do with it.
@@ -124,9 +127,21 @@ pub enum LifeCommand {
     },
 }
 
-/// Chips `rig flash` knows a board image for.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum Chip {
-    /// ESP32-C3 (firmware/esp32c3).
-    Esp32c3,
+/// `rig dock-envelope DOCK.toml [--compare OTHER.toml] [--out DIR]`.
+#[derive(Debug, clap::Args)]
+pub struct DockEnvelopeArgs {
+    /// The dock design (TOML), e.g. docks/default.toml.
+    pub design: PathBuf,
+    /// A second design, run on the first one's grid and drawn beside it.
+    #[arg(long)]
+    pub compare: Option<PathBuf>,
+    /// Output directory [default: out/dock-envelope-<design name>/].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Approaches run at once [default: the number of cores].
+    #[arg(long)]
+    pub jobs: Option<NonZeroUsize>,
+    /// Hide the progress bar.
+    #[arg(long)]
+    pub quiet: bool,
 }

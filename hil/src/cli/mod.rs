@@ -1,28 +1,28 @@
-//! The `rig` command: parse, dispatch, print, and map results to exit codes.
+//! The `rig` command: parse, call the library, print, and map results to
+//! exit codes. No logic lives here.
 //!
-//! Errors print their first line naming the file, key or byte at fault,
-//! then `caused by:` lines, then a `hint:`.
+//! Errors print as [`crate::error::report_error`] does: the first line
+//! names the file, key or byte at fault, then `caused by:` lines, then a
+//! `hint:`. Output goes through [`Stdout`], so a reader that goes away
+//! (`rig run … | head -1`) ends it quietly and the exit code stands.
 
 pub mod args;
-pub mod flash;
-pub mod progress;
+mod stdout;
 
-use std::io::{IsTerminal, Write};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 use clap::Parser;
 
-use crate::error::RigError;
+use crate::backend::{self, Backend, DEFAULT_BAUD};
+use crate::error::{RigError, report_error};
 use crate::exit;
-use crate::link::Link;
-use crate::link::board_emu::{self, BoardEmu};
-use crate::link::budget::LinkBudget;
-use crate::link::native::NativeLink;
-use crate::link::serial::{SerialLink, SerialOptions};
-use crate::lockstep::{self, Outputs, Progress, RunOptions};
-use crate::replay;
+use crate::link::board_emu;
+use crate::lockstep::{self, Outputs, RunOptions};
+use crate::progress::{self, Progress};
 use crate::scenario::Scenario;
-use args::{Args, Command, LifeCommand};
+use args::{Args, Command, DockEnvelopeArgs, LifeCommand};
+use stdout::Stdout;
 
 /// Runs the command line `argv` and returns the exit code.
 pub fn main_with(argv: impl IntoIterator<Item = std::ffi::OsString>) -> u8 {
@@ -37,7 +37,7 @@ pub fn main_with(argv: impl IntoIterator<Item = std::ffi::OsString>) -> u8 {
             };
         }
     };
-    match dispatch(args.command) {
+    match dispatch(args.command, &mut Stdout::new()) {
         Ok(code) => code,
         Err(e) => {
             report_error(&e, e.hint().as_deref());
@@ -46,26 +46,23 @@ pub fn main_with(argv: impl IntoIterator<Item = std::ffi::OsString>) -> u8 {
     }
 }
 
-/// Prints an error as every rig command does: the error, its causes,
-/// then the hint.
-pub(crate) fn report_error(e: &dyn std::error::Error, hint: Option<&str>) {
-    let mut err = std::io::stderr().lock();
-    let _ = writeln!(err, "error: {e}");
-    let mut source = e.source();
-    while let Some(cause) = source {
-        let _ = writeln!(err, "caused by: {cause}");
-        source = cause.source();
-    }
-    if let Some(hint) = hint {
-        let _ = writeln!(err, "hint: {hint}");
-    }
+/// Whether to draw a progress bar: asked for, and stderr is a terminal.
+fn progress_wanted(quiet: bool) -> bool {
+    !quiet && std::io::stderr().is_terminal()
 }
 
-fn dispatch(command: Command) -> Result<u8, RigError> {
+/// `--jobs`, or one per core.
+fn jobs_or_cores(jobs: Option<usize>) -> usize {
+    jobs.or_else(|| std::thread::available_parallelism().ok().map(usize::from))
+        .unwrap_or(1)
+        .max(1)
+}
+
+fn dispatch(command: Command, out: &mut Stdout) -> Result<u8, RigError> {
     match command {
         Command::Run {
             scenario,
-            out,
+            out: out_dir,
             seed,
             duration_s,
             life,
@@ -73,20 +70,23 @@ fn dispatch(command: Command) -> Result<u8, RigError> {
             backend,
             defmt_elf,
         } => run(
-            &scenario,
             out,
-            seed,
-            duration_s,
-            life,
-            !quiet && std::io::stderr().is_terminal(),
-            &backend,
-            defmt_elf,
+            &scenario,
+            RunChoices {
+                out_dir,
+                seed,
+                duration_s,
+                life,
+                progress: progress_wanted(quiet),
+                backend,
+                defmt_elf,
+            },
         ),
-        Command::BoardEmu { port } => board_emu(port.as_deref()),
-        Command::Check { scenario } => check(&scenario),
+        Command::BoardEmu { port } => board_emu(out, port.as_deref()),
+        Command::Check { scenario } => check(out, &scenario),
         Command::Replay { recording } => {
-            let outcome = replay::replay(&recording)?;
-            println!("{outcome}");
+            let outcome = crate::replay::replay(&recording)?;
+            out.line(format_args!("{outcome}"));
             Ok(if outcome.identical() {
                 exit::SUCCESS
             } else {
@@ -98,33 +98,31 @@ fn dispatch(command: Command) -> Result<u8, RigError> {
             port,
             probe,
             image,
-        } => Ok(flash::flash(chip, port, probe, image)),
-        Command::BoardInfo { port } => Ok(flash::board_info(port)),
-        Command::DockEnvelope(args) => Ok(crate::envelope::main(&args)),
+        } => {
+            crate::flash::flash(chip, port.as_deref(), probe, image)?;
+            Ok(exit::SUCCESS)
+        }
+        Command::BoardInfo { port } => {
+            crate::flash::board_info(port.as_deref())?;
+            Ok(exit::SUCCESS)
+        }
+        Command::DockEnvelope(args) => dock_envelope(out, &args),
         Command::Life {
             command: LifeCommand::Inspect { path },
-        } => inspect(&path),
+        } => inspect(out, &path),
         Command::Sweep {
             sweep,
-            out,
+            out: out_dir,
             jobs,
             shard,
             quiet,
-        } => run_sweep(
-            &sweep,
-            out,
-            jobs,
-            &shard,
-            !quiet && std::io::stderr().is_terminal(),
-        ),
-        Command::Merge { dirs, out } => {
-            let outcome = crate::sweep::merge(&dirs, &out)?;
-            print!(
-                "{}",
-                std::fs::read_to_string(out.join("table.md")).unwrap_or_default()
-            );
+        } => run_sweep(out, &sweep, out_dir, jobs, &shard, progress_wanted(quiet)),
+        Command::Merge { dirs, out: out_dir } => {
+            let outcome = crate::sweep::merge(&dirs, &out_dir)?;
+            let table = std::fs::read_to_string(out_dir.join("table.md")).unwrap_or_default();
+            out.text(&table);
             for f in &outcome.files {
-                println!("wrote {}", f.display());
+                out.line(format_args!("wrote {}", f.display()));
             }
             Ok(exit::SUCCESS)
         }
@@ -133,27 +131,25 @@ fn dispatch(command: Command) -> Result<u8, RigError> {
 
 /// `rig sweep`.
 fn run_sweep(
+    out: &mut Stdout,
     path: &Path,
-    out: PathBuf,
+    out_dir: PathBuf,
     jobs: Option<usize>,
     shard: &str,
     progress: bool,
 ) -> Result<u8, RigError> {
-    let shard = crate::sweep::Shard::parse(shard).map_err(RigError::Backend)?;
+    let shard = crate::sweep::Shard::parse(shard).map_err(RigError::Shard)?;
     let sweep = crate::sweep::SweepFile::load(path)?;
-    let jobs = jobs
-        .or_else(|| std::thread::available_parallelism().ok().map(usize::from))
-        .unwrap_or(1);
     let outcome = crate::sweep::sweep(
         &sweep,
         &crate::sweep::SweepOptions {
-            out_dir: out.clone(),
-            jobs,
+            out_dir: out_dir.clone(),
+            jobs: jobs_or_cores(jobs),
             shard,
             progress,
         },
     )?;
-    println!(
+    out.line(format_args!(
         "sweep {}: {} runs in this shard: {} skipped (done before), {} redone (stale), {} finished, {} failed",
         sweep.name,
         outcome.planned,
@@ -161,56 +157,50 @@ fn run_sweep(
         outcome.stale,
         outcome.finished,
         outcome.failed.len()
-    );
+    ));
     for id in &outcome.failed {
-        println!(
+        out.line(format_args!(
             "  failed: {id} (see {})",
-            crate::sweep::Row::path(&out, id).display()
-        );
+            crate::sweep::Row::path(&out_dir, id).display()
+        ));
     }
-    println!("merge with `rig merge {} --out REPORT_DIR`", out.display());
+    out.line(format_args!(
+        "merge with `rig merge {} --out REPORT_DIR`",
+        out_dir.display()
+    ));
     Ok(exit::SUCCESS)
 }
 
-/// The link for `scenario` on the host: its comparator if it names one,
-/// else the firmware compiled for the host.
-pub fn native_link(scenario: &Scenario) -> Result<Box<dyn Link>, RigError> {
-    let seed = crate::scenario::derive_seed(scenario.run.seed, "comparator");
-    match crate::comparator::comparator_link(scenario.run.controller, seed) {
-        Some(link) => Ok(link),
-        None => Ok(Box::new(NativeLink::new(snapshot_ticks(scenario))?)),
-    }
-}
-
-/// `rig run`.
-#[allow(clippy::too_many_arguments)] // one per command-line option
-fn run(
-    path: &Path,
-    out: Option<PathBuf>,
+/// `rig run`'s options past the scenario.
+struct RunChoices {
+    out_dir: Option<PathBuf>,
     seed: Option<u64>,
     duration_s: Option<f64>,
     life: Option<PathBuf>,
     progress: bool,
-    backend: &str,
+    backend: String,
     defmt_elf: Option<PathBuf>,
-) -> Result<u8, RigError> {
-    let scenario = Scenario::load(path)?.with_overrides(seed, duration_s)?;
-    check_summary_fields(&scenario)?;
-    let backend = Backend::parse(backend)?;
-    check_link_budget(&scenario, &backend)?;
-    let out_dir = out.unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
-    // The emulator outlives the link that talks to it (locals drop in
-    // reverse order).
-    let mut _emu = None;
-    let mut link = open_link(&scenario, &backend, &mut _emu, defmt_elf)?;
+}
+
+/// `rig run`.
+fn run(out: &mut Stdout, path: &Path, choices: RunChoices) -> Result<u8, RigError> {
+    let scenario = Scenario::load(path)?.with_overrides(choices.seed, choices.duration_s)?;
+    let backend = Backend::parse(&choices.backend)?;
+    if let Some(budget) = backend::check_link_budget(&scenario, &backend)? {
+        eprintln!("link budget: {budget}");
+    }
+    let out_dir = choices
+        .out_dir
+        .unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
+    let mut opened = backend::open_link(&scenario, &backend, choices.defmt_elf)?;
     let outcome = lockstep::run(
         &scenario,
-        &mut *link,
+        &mut *opened.link,
         &RunOptions {
             out_dir: out_dir.clone(),
             outputs: Outputs::All,
-            life,
-            progress: if progress {
+            life: choices.life,
+            progress: if choices.progress {
                 Progress::Terminal
             } else {
                 Progress::Hidden
@@ -219,7 +209,7 @@ fn run(
         },
     )?;
     let s = &outcome.summary;
-    println!(
+    out.line(format_args!(
         "{}: {:.0} s simulated in {:.1} s ({:.0}× real time), {} dock contacts, {} brownouts, {} rescues, final SoC {:.2}",
         s.scenario,
         s.sim_s,
@@ -229,19 +219,19 @@ fn run(
         s.brownouts,
         s.rescues,
         s.final_soc
-    );
+    ));
     for e in &s.expectations {
-        println!(
+        out.line(format_args!(
             "  {} {}: {}",
             if e.passed { "pass" } else { "FAIL" },
             e.name,
             e.detail
-        );
+        ));
     }
-    println!(
+    out.line(format_args!(
         "open {} (telemetry.mcap opens in Foxglove)",
         out_dir.join("report.html").display()
-    );
+    ));
     Ok(if outcome.passed {
         exit::SUCCESS
     } else {
@@ -249,172 +239,31 @@ fn run(
     })
 }
 
-/// Where `rig run` runs the firmware.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub enum Backend {
-    /// The firmware core compiled for the host.
-    Native,
-    /// The board agent on a pty pair, in a thread of this process.
-    BoardEmu,
-    /// The RV32 board image in QEMU `virt`: `qemu` boots the image at
-    /// [`crate::link::qemu::default_image`], `qemu:IMAGE` another one.
-    Qemu {
-        /// The image, if not the default.
-        image: Option<std::path::PathBuf>,
-    },
-    /// A board on a serial port.
-    Serial {
-        /// The port's path.
-        port: String,
-        /// Bits per second.
-        baud: u32,
-    },
-}
-
-/// The baud rate of `serial:PORT` without `@BAUD`.
-pub const DEFAULT_BAUD: u32 = 115_200;
-
-impl Backend {
-    /// The backend as `--backend` writes it, with the defaults filled in.
-    pub fn label(&self) -> String {
-        match self {
-            Self::Native => "native".into(),
-            Self::BoardEmu => "board-emu".into(),
-            Self::Qemu { image: None } => "qemu".into(),
-            Self::Qemu { image: Some(image) } => format!("qemu:{}", image.display()),
-            Self::Serial { port, baud } => format!("serial:{port}@{baud}"),
-        }
+/// `rig dock-envelope`.
+fn dock_envelope(out: &mut Stdout, args: &DockEnvelopeArgs) -> Result<u8, RigError> {
+    let comparison = crate::envelope::comparison(&args.design, args.compare.as_deref())?;
+    for note in &comparison.notes {
+        eprintln!("note: {note}");
     }
-
-    /// Parses `native`, `board-emu` or `serial:PORT[@BAUD]`.
-    pub fn parse(text: &str) -> Result<Self, RigError> {
-        let bad = || {
-            RigError::Backend(format!(
-                "`{text}` is not a backend; backends: native, board-emu, qemu[:IMAGE], serial:PORT[@BAUD]"
-            ))
-        };
-        match text {
-            "native" => Ok(Self::Native),
-            "board-emu" => Ok(Self::BoardEmu),
-            "qemu" => Ok(Self::Qemu { image: None }),
-            _ if text.starts_with("qemu:") => Ok(Self::Qemu {
-                image: Some(text.trim_start_matches("qemu:").into()),
-            }),
-            _ => {
-                let spec = text.strip_prefix("serial:").ok_or_else(bad)?;
-                let (port, baud) = match spec.rsplit_once('@') {
-                    Some((port, baud)) => (port, baud.parse().map_err(|_| bad())?),
-                    None => (spec, DEFAULT_BAUD),
-                };
-                if port.is_empty() || baud == 0 {
-                    return Err(bad());
-                }
-                Ok(Self::Serial {
-                    port: port.into(),
-                    baud,
-                })
-            }
-        }
+    let written = crate::envelope::measure_and_write(
+        &comparison,
+        jobs_or_cores(args.jobs.map(std::num::NonZeroUsize::get)),
+        args.out.clone(),
+        progress_wanted(args.quiet),
+    )?;
+    for line in crate::envelope::output::fraction_lines(&written.envelopes) {
+        out.line(format_args!("{line}"));
     }
-}
-
-/// Prints what the lockstep asks of a serial line and refuses a run that
-/// would use more than half of it.
-fn check_link_budget(scenario: &Scenario, backend: &Backend) -> Result<(), RigError> {
-    let Backend::Serial { baud, .. } = backend else {
-        return Ok(());
-    };
-    let config = scenario
-        .config::<{ crate::body_adapter::SENSORS }, { crate::body_adapter::ACTUATORS }>()?;
-    let budget = LinkBudget::new(
-        config.schema.sensors.len(),
-        config.schema.actuators.len(),
-        scenario.run.tick_hz,
-        *baud,
-    );
-    eprintln!(
-        "link budget: {} bytes per tick x {} Hz x {} bits = {} bit/s of {} baud ({:.1} %)",
-        budget.bytes_per_tick,
-        budget.tick_hz,
-        crate::link::budget::BITS_PER_BYTE,
-        budget.bits_per_s(),
-        budget.baud,
-        budget.utilisation() * 100.0
-    );
-    if budget.fits() {
-        Ok(())
-    } else {
-        Err(RigError::LinkBudget {
-            utilisation_pct: budget.utilisation() * 100.0,
-            baud: *baud,
-            tick_hz: budget.tick_hz,
-        })
-    }
-}
-
-/// The link of `backend`; a board emulator it starts goes into `emu`. A
-/// board on a serial port gets the defmt table of `defmt_elf`, else of the
-/// ESP32-C3 image `rig flash` would flash, if it is built.
-fn open_link(
-    scenario: &Scenario,
-    backend: &Backend,
-    emu: &mut Option<BoardEmu>,
-    defmt_elf: Option<PathBuf>,
-) -> Result<Box<dyn Link>, RigError> {
-    if scenario.run.controller.is_comparator() && *backend != Backend::Native {
-        return Err(RigError::Backend(format!(
-            "controller `{}` is an observer-side comparator: it runs on the host only",
-            scenario.run.controller.name()
-        )));
-    }
-    let options = SerialOptions {
-        snapshot_every_ticks: snapshot_ticks(scenario),
-        ..SerialOptions::default()
-    };
-    Ok(match backend {
-        Backend::Native => native_link(scenario)?,
-        Backend::BoardEmu => {
-            let (host, board) = serialport::TTYPort::pair().map_err(|e| RigError::Port {
-                port: "a new pty pair".into(),
-                source: e,
-            })?;
-            *emu = Some(BoardEmu::spawn(board)?);
-            Box::new(SerialLink::open(Box::new(host), options)?)
-        }
-        Backend::Qemu { image } => {
-            let image = image
-                .clone()
-                .unwrap_or_else(crate::link::qemu::default_image);
-            Box::new(crate::link::qemu::QemuLink::start(&image, options)?)
-        }
-        Backend::Serial { port, baud } => {
-            let opened = serialport::new(port, *baud)
-                .open()
-                .map_err(|e| RigError::Port {
-                    port: port.clone(),
-                    source: e,
-                })?;
-            let elf = defmt_elf.or_else(|| {
-                Some(flash::default_image(args::Chip::Esp32c3)).filter(|p| p.is_file())
-            });
-            let table = match elf {
-                Some(path) => Some(
-                    crate::link::board_log::load_table(&path)
-                        .map_err(|reason| RigError::DefmtElf { path, reason })?,
-                ),
-                None => None,
-            };
-            let mut link = SerialLink::open(opened, options)?;
-            if let Some(table) = table {
-                link.set_defmt_table(table);
-            }
-            Box::new(link)
-        }
-    })
+    out.line(format_args!(
+        "wrote {} files to {}",
+        written.files.len(),
+        written.out_dir.display()
+    ));
+    Ok(exit::SUCCESS)
 }
 
 /// `rig board-emu`.
-fn board_emu(port: Option<&Path>) -> Result<u8, RigError> {
+fn board_emu(out: &mut Stdout, port: Option<&Path>) -> Result<u8, RigError> {
     match port {
         Some(path) => {
             let name = path.display().to_string();
@@ -424,7 +273,7 @@ fn board_emu(port: Option<&Path>) -> Result<u8, RigError> {
                     port: name.clone(),
                     source: e,
                 })?;
-            println!("board agent serving {name}");
+            out.line(format_args!("board agent serving {name}"));
             board_emu::run_on(tty, false)?;
         }
         None => {
@@ -433,10 +282,9 @@ fn board_emu(port: Option<&Path>) -> Result<u8, RigError> {
                 source: e,
             })?;
             let name = serialport::SerialPort::name(&host).unwrap_or_default();
-            println!(
+            out.line(format_args!(
                 "board agent on {name}: connect with `rig run SCENARIO --backend serial:{name}`"
-            );
-            let _ = std::io::stdout().flush();
+            ));
             // The board waits for a host: the master reads EIO until the
             // other end is opened again.
             drop(host);
@@ -446,105 +294,50 @@ fn board_emu(port: Option<&Path>) -> Result<u8, RigError> {
     Ok(exit::SUCCESS)
 }
 
-/// Snapshot period of a scenario, in ticks.
-pub fn snapshot_ticks(scenario: &Scenario) -> u32 {
-    (scenario.run.snapshot_every_s * f64::from(scenario.run.tick_hz))
-        .round()
-        .max(1.0) as u32
-}
-
-/// Refuses `summary.<field>` expectations naming no summary field before a
-/// long run, rather than failing them at its end.
-fn check_summary_fields(scenario: &Scenario) -> Result<(), RigError> {
-    for field in scenario.summary_fields() {
-        if !crate::record::summary::Summary::FIELDS.contains(&field) {
-            return Err(RigError::Body(format!(
-                "{}: an expectation compares `summary.{field}`, which summary.json does not have; fields: {}",
-                scenario.origin,
-                crate::record::summary::Summary::FIELDS.join(", ")
-            )));
-        }
-    }
-    Ok(())
-}
-
 /// `rig check`.
-fn check(path: &Path) -> Result<u8, RigError> {
+fn check(out: &mut Stdout, path: &Path) -> Result<u8, RigError> {
     let scenario = Scenario::load(path)?;
-    let config = scenario
-        .config::<{ crate::body_adapter::SENSORS }, { crate::body_adapter::ACTUATORS }>()?;
-    scenario.wiring::<{ crate::body_adapter::SENSORS }, { crate::body_adapter::ACTUATORS }>()?;
-    check_summary_fields(&scenario)?;
-    emergent_twin::world::World::new(scenario.world.clone(), 0)?;
-    println!(
+    let schema = lockstep::check(&scenario)?;
+    out.line(format_args!(
         "{}: ok — {} s at {} Hz ({} Hz physics), {} sensor and {} actuator channels, {} perturbations, {} expectations",
         path.display(),
         scenario.run.duration_s,
         scenario.run.tick_hz,
         scenario.run.physics_hz,
-        config.schema.sensors.len(),
-        config.schema.actuators.len(),
+        schema.sensors.len(),
+        schema.actuators.len(),
         scenario.perturbations.len(),
         scenario.expectations.len()
-    );
+    ));
     Ok(exit::SUCCESS)
 }
 
 /// `rig life inspect`.
-fn inspect(path: &Path) -> Result<u8, RigError> {
-    use emergent_firmware::board::couplings::reference_config;
-    use emergent_firmware::life_state;
-    use emergent_firmware::organism::coupling::Variable;
-
-    let blob = std::fs::read(path).map_err(|e| RigError::Input {
-        path: path.to_path_buf(),
-        source: e,
-    })?;
-    let header = life_state::read_header(&mut &blob[..]).map_err(|e| RigError::Life {
-        path: path.to_path_buf(),
-        source: crate::link::LinkError::LifeState(e),
-    })?;
-    let config = reference_config(0).map_err(|e| RigError::Body(format!("{e:?}")))?;
-    let mut organism = Box::new(crate::link::native::NativeOrganism::new());
-    organism
-        .configure(&config)
-        .map_err(|e| RigError::Body(format!("{e:?}")))?;
-    let report =
-        life_state::restore(&mut *organism, &mut &blob[..]).map_err(|e| RigError::Life {
-            path: path.to_path_buf(),
-            source: crate::link::LinkError::LifeState(e),
-        })?;
-    let life = organism.life();
-    println!("{}", path.display());
-    println!("  version      {}", header.version);
-    println!("  sequence     {}", header.sequence);
-    println!(
+fn inspect(out: &mut Stdout, path: &Path) -> Result<u8, RigError> {
+    let life = crate::life::inspect(path)?;
+    out.line(format_args!("{}", path.display()));
+    out.line(format_args!("  version      {}", life.version));
+    out.line(format_args!("  sequence     {}", life.sequence));
+    out.line(format_args!(
         "  fingerprint  {:08x} ({})",
-        header.fingerprint,
-        if report.remapped {
+        life.fingerprint,
+        if life.remapped {
             "another body; remapped onto the reference body"
         } else {
             "the reference body"
         }
-    );
-    println!(
+    ));
+    out.line(format_args!(
         "  age          {} ticks ({} at 20 Hz)",
-        life.age,
-        progress::clock(f64::from(life.age) / 20.0)
-    );
-    println!(
+        life.age_ticks,
+        progress::clock(f64::from(life.age_ticks) / 20.0)
+    ));
+    out.line(format_args!(
         "  memory       {} / {} contingencies, {} / {} place cells",
-        life.memory.occupied(),
-        life.memory.capacity(),
-        life.spatial.occupied(),
-        emergent_firmware::organism::spatial_memory::PLACE_CELLS
-    );
-    for v in Variable::ALL {
-        println!(
-            "  {:<12} {:.3}",
-            format!("{v:?}").to_lowercase(),
-            life.physiology.get(v).to_num::<f64>()
-        );
+        life.contingencies.0, life.contingencies.1, life.place_cells.0, life.place_cells.1
+    ));
+    for (name, value) in &life.physiology {
+        out.line(format_args!("  {name:<12} {value:.3}"));
     }
     Ok(exit::SUCCESS)
 }

@@ -24,8 +24,6 @@ pub mod design;
 pub mod output;
 pub mod run;
 
-use std::io::IsTerminal;
-use std::num::NonZeroUsize;
 use std::path::{Path, PathBuf};
 
 use emergent_twin::world::WorldError;
@@ -34,25 +32,6 @@ use crate::exit;
 use crate::scenario::ScenarioError;
 pub use design::{Axis, DockDesign, Grid, Success};
 pub use run::{Approach, ApproachResult, Outcome};
-
-/// `rig dock-envelope DOCK.toml [--compare OTHER.toml] [--out DIR]`.
-#[derive(Debug, clap::Args)]
-pub struct DockEnvelopeArgs {
-    /// The dock design (TOML), e.g. docks/default.toml.
-    pub design: PathBuf,
-    /// A second design, run on the first one's grid and drawn beside it.
-    #[arg(long)]
-    pub compare: Option<PathBuf>,
-    /// Output directory [default: out/dock-envelope-<design name>/].
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Approaches run at once [default: the number of cores].
-    #[arg(long)]
-    pub jobs: Option<NonZeroUsize>,
-    /// Hide the progress bar.
-    #[arg(long)]
-    pub quiet: bool,
-}
 
 /// Why a dock envelope was not measured.
 #[derive(Debug, thiserror::Error)]
@@ -218,11 +197,26 @@ pub fn measure(
         .collect())
 }
 
-/// The whole command, short of printing an error.
-fn envelope(args: &DockEnvelopeArgs) -> Result<(), EnvelopeError> {
-    let first = load(&args.design)?;
+/// The designs of one `rig dock-envelope`: the first, and the one to
+/// compare with it on its terms.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Comparison {
+    /// The designs, the first first.
+    pub designs: Vec<DockDesign>,
+    /// What the second design took from the first ([`on_terms_of`]), for
+    /// the reader.
+    pub notes: Vec<String>,
+}
+
+/// Reads `design` and, if given, `compare`, set up on `design`'s terms.
+///
+/// # Errors
+/// A design that does not read or check, or two designs of one name.
+pub fn comparison(design: &Path, compare: Option<&Path>) -> Result<Comparison, EnvelopeError> {
+    let first = load(design)?;
+    let mut notes = Vec::new();
     let mut designs = vec![first];
-    if let Some(path) = &args.compare {
+    if let Some(path) = compare {
         let (other, taken) = on_terms_of(&designs[0], load(path)?);
         if other.name == designs[0].name {
             return Err(EnvelopeError::SameName {
@@ -232,48 +226,58 @@ fn envelope(args: &DockEnvelopeArgs) -> Result<(), EnvelopeError> {
             });
         }
         if !taken.is_empty() {
-            eprintln!(
-                "note: {} is compared on the {} of {}",
+            notes.push(format!(
+                "{} is compared on the {} of {}",
                 other.origin,
                 taken.join(" and "),
                 designs[0].origin
-            );
+            ));
         }
         designs.push(other);
     }
-    let jobs = args
-        .jobs
-        .or_else(|| std::thread::available_parallelism().ok())
-        .map_or(1, NonZeroUsize::get);
-    let refs: Vec<&DockDesign> = designs.iter().collect();
+    Ok(Comparison { designs, notes })
+}
+
+/// What a measured comparison wrote.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Written {
+    /// The envelopes, one per design.
+    pub envelopes: Vec<Envelope>,
+    /// The output folder.
+    pub out_dir: PathBuf,
+    /// The files in it.
+    pub files: Vec<PathBuf>,
+}
+
+/// Measures every design of `comparison` on `jobs` threads, with a bar
+/// over the approaches if `progress`, and writes the heat maps and CSVs to
+/// `out` (by default `out/dock-envelope-<first design's name>/`).
+///
+/// # Errors
+/// The twin refusing an approach, or an output that cannot be written.
+pub fn measure_and_write(
+    comparison: &Comparison,
+    jobs: usize,
+    out: Option<PathBuf>,
+    progress: bool,
+) -> Result<Written, EnvelopeError> {
+    let refs: Vec<&DockDesign> = comparison.designs.iter().collect();
     let total: usize = refs
         .iter()
         .map(|d| d.grid.speeds_m_s.len() * d.grid.cells_per_speed())
         .sum();
-    let bar =
-        crate::cli::progress::bar(!args.quiet && std::io::stderr().is_terminal(), total as u64);
+    let bar = crate::progress::bar(progress, total as u64);
     bar.set_message(format!("{total} approaches on {jobs} threads"));
     let envelopes = measure(&refs, jobs, &bar)?;
     bar.finish_and_clear();
-
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("out").join(format!("dock-envelope-{}", designs[0].name)));
-    let written = output::write_all(&out, &envelopes)?;
-    for line in output::fraction_lines(&envelopes) {
-        println!("{line}");
-    }
-    println!("wrote {} files to {}", written.len(), out.display());
-    Ok(())
-}
-
-/// `rig dock-envelope`: the exit code. Errors print as the rest of the
-/// rig's do: the error, its causes, the hint.
-pub fn main(args: &DockEnvelopeArgs) -> u8 {
-    let Err(e) = envelope(args) else {
-        return exit::SUCCESS;
-    };
-    crate::cli::report_error(&e, e.hint().as_deref());
-    e.exit_code()
+    let out_dir = out.unwrap_or_else(|| {
+        let name = refs.first().map_or("", |d| d.name.as_str());
+        PathBuf::from("out").join(format!("dock-envelope-{name}"))
+    });
+    let files = output::write_all(&out_dir, &envelopes)?;
+    Ok(Written {
+        envelopes,
+        out_dir,
+        files,
+    })
 }

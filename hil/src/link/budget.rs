@@ -30,6 +30,21 @@ pub struct LinkBudget {
     pub baud: u32,
 }
 
+impl std::fmt::Display for LinkBudget {
+    /// The arithmetic, as a run reports it before it starts.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} bytes per tick x {} Hz x {BITS_PER_BYTE} bits = {} bit/s of {} baud ({:.1} %)",
+            self.bytes_per_tick,
+            self.tick_hz,
+            self.bits_per_s(),
+            self.baud,
+            self.utilisation() * 100.0
+        )
+    }
+}
+
 impl LinkBudget {
     /// The budget of a body of `sensors` and `actuators` channels.
     pub fn new(sensors: usize, actuators: usize, tick_hz: u32, baud: u32) -> Self {

@@ -104,8 +104,8 @@ impl LinkError {
 
 /// A place the firmware runs.
 pub trait Link {
-    /// Configures a run; the board starts a newborn life (or restores its
-    /// flash snapshot if `restore` and one exists).
+    /// Configures a run; the board starts a newborn life, or restores its
+    /// flash snapshot if it has one ([`Boot::restored`] says which).
     fn configure(&mut self, config: &OrganismConfig<SENSORS, ACTUATORS>)
     -> Result<Boot, LinkError>;
 

@@ -16,8 +16,10 @@ use super::SweepError;
 use super::file::{History, SweepFile};
 use super::plan::{self, PlannedRun, Shard};
 use super::row::{Outcome, Row};
+use crate::backend::native_link;
 use crate::error::RigError;
-use crate::lockstep::{self, Outputs, Progress, RunOptions};
+use crate::lockstep::{self, Outputs, RunOptions};
+use crate::progress::Progress;
 use crate::record::read_recording;
 use crate::scenario::Scenario;
 
@@ -94,7 +96,7 @@ pub fn sweep(sweep: &SweepFile, options: &SweepOptions) -> Result<SweepOutcome, 
         .filter_map(|j| j.scenario.as_ref().ok())
         .map(|s| run_ticks(s, sweep.history.as_ref()))
         .sum();
-    let bar = crate::cli::progress::bar(options.progress, total_ticks);
+    let bar = crate::progress::bar(options.progress, total_ticks);
     say(
         &bar,
         format!(
@@ -227,7 +229,7 @@ fn run_with_probe(
     // A leftover of an interrupted attempt must not become this run's past.
     let _ = std::fs::remove_dir_all(dir);
     let life = dir.join("life.bin");
-    let mut link = crate::cli::native_link(scenario)?;
+    let mut link = native_link(scenario)?;
     let outcome = lockstep::run(
         scenario,
         &mut *link,
@@ -294,7 +296,7 @@ fn probe(
         path: probe_life.clone(),
         source: e,
     })?;
-    let mut link = crate::cli::native_link(&probe)?;
+    let mut link = native_link(&probe)?;
     lockstep::run(
         &probe,
         &mut *link,

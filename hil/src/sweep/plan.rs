@@ -42,9 +42,9 @@ impl Shard {
     ///
     /// # Errors
     ///
-    /// A message saying what `i/n` must be.
+    /// A message naming the text that is not `i/n` with `1 <= i <= n`.
     pub fn parse(text: &str) -> Result<Shard, String> {
-        let bad = || format!("--shard {text:?}: write i/n with 1 <= i <= n, e.g. --shard 2/3");
+        let bad = || format!("--shard {text:?} is not a shard i/n with 1 <= i <= n");
         let (i, n) = text.split_once('/').ok_or_else(bad)?;
         let index: usize = i.trim().parse().map_err(|_| bad())?;
         let count: usize = n.trim().parse().map_err(|_| bad())?;

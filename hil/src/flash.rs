@@ -7,18 +7,24 @@
 //! command. Board identity over the wire protocol (the agent's hello) is a
 //! later step; `board-info` today is espflash's (chip, flash, MAC).
 //!
-//! What it must not know: the protocols of either tool; their output goes
-//! straight to the terminal.
+//! What it must not know: the protocols of either tool (their output goes
+//! straight to the terminal), or the command line.
 //!
 //! Invariants: nothing here panics; a missing tool and a failing tool both
-//! exit with [`exit::ENVIRONMENT`], a missing image with [`exit::BAD_INPUT`].
+//! mean [`exit::ENVIRONMENT`], a missing image [`exit::BAD_INPUT`].
 
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitStatus};
 
-use super::args::Chip;
 use crate::exit;
+
+/// Chips `rig flash` knows a board image for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Chip {
+    /// ESP32-C3 (firmware/esp32c3).
+    Esp32c3,
+}
 
 /// The espflash release the board images are checked with (ci/install.sh).
 pub const ESPFLASH_INSTALL: &str =
@@ -203,33 +209,33 @@ pub fn run_tool(invocation: &Invocation) -> Result<(), FlashError> {
     }
 }
 
-/// `rig flash`: the exit code.
-pub fn flash(chip: Chip, port: Option<String>, probe: bool, image: Option<PathBuf>) -> u8 {
+/// `rig flash`: puts `image` (by default the chip's release image) on the
+/// board over `port` (or the port espflash finds), or through a debug probe.
+///
+/// # Errors
+/// [`FlashError::ImageMissing`] before any tool runs, or the tool's error.
+pub fn flash(
+    chip: Chip,
+    port: Option<&str>,
+    probe: bool,
+    image: Option<PathBuf>,
+) -> Result<(), FlashError> {
     let image = image.unwrap_or_else(|| default_image(chip));
-    let result = if image.is_file() {
-        run_tool(&flash_invocation(chip, port.as_deref(), probe, &image))
-    } else {
-        Err(FlashError::ImageMissing {
+    if !image.is_file() {
+        return Err(FlashError::ImageMissing {
             path: image,
             build: chip.build_command(),
-        })
-    };
-    finish(result)
+        });
+    }
+    run_tool(&flash_invocation(chip, port, probe, &image))
 }
 
-/// `rig board-info`: the exit code.
-pub fn board_info(port: Option<String>) -> u8 {
-    finish(run_tool(&board_info_invocation(port.as_deref())))
-}
-
-/// Prints an error as the rest of the rig does: the error, its causes,
-/// the hint.
-fn finish(result: Result<(), FlashError>) -> u8 {
-    let Err(e) = result else {
-        return exit::SUCCESS;
-    };
-    super::report_error(&e, Some(&e.hint()));
-    e.exit_code()
+/// `rig board-info`: espflash's view of the board on `port`.
+///
+/// # Errors
+/// The tool's error.
+pub fn board_info(port: Option<&str>) -> Result<(), FlashError> {
+    run_tool(&board_info_invocation(port))
 }
 
 #[cfg(test)]
@@ -287,13 +293,17 @@ mod tests {
 
     #[test]
     fn a_missing_image_is_bad_input_with_its_build_command() {
-        let code = flash(
+        let Err(e) = flash(
             Chip::Esp32c3,
             None,
             false,
             Some(PathBuf::from("/nonexistent/emergent-esp32c3")),
-        );
-        assert_eq!(code, exit::BAD_INPUT);
+        ) else {
+            panic!("a missing image flashed");
+        };
+        assert!(matches!(e, FlashError::ImageMissing { .. }), "{e:?}");
+        assert_eq!(e.exit_code(), exit::BAD_INPUT);
+        assert!(e.hint().contains("cargo build --release"));
     }
 
     #[test]

@@ -1,0 +1,433 @@
+//! The lockstep: one control tick at a time, in virtual time.
+//!
+//! A [`Lockstep`] is one run's loop state: the twin, the body adapter, the
+//! firmware's link, the power state, the schedule of perturbations and the
+//! edges seen so far. Each [`Lockstep::tick`]: scheduled perturbations
+//! apply; the twin steps `physics_hz / tick_hz` substeps; a brownout cuts
+//! the firmware's power and a recovery boots it (restoring its flash
+//! snapshot); a rescue policy may help a dead robot; a powered firmware is
+//! handed the sensor frame its own drivers read from the virtual
+//! peripherals, and its action goes back through its motor and LED drivers
+//! into the twin; dock contacts and collisions are edge-detected from
+//! ground truth. The tick returns its [`TickRecord`] and [`Event`]s. What
+//! the board logged goes into the events of the tick it arrived in (after
+//! the configure, a boot or the tick's exchange).
+//!
+//! [`run`] is the driver: it ticks a lockstep over the scenario's length,
+//! feeds every tick to the observers (telemetry, summary, report,
+//! expectations) and the progress, and writes the outputs. The parts of a
+//! tick live beside it: [`perturbations`](self) (the schedule and what each
+//! does), the power state, and the run's driver and observers.
+//!
+//! What it must not do: read a wall clock inside a tick (wall time is only
+//! measured around the link, for `tick_ns`), or hand the firmware anything
+//! but sensor frames.
+//!
+//! Invariants: the same scenario and seed give the same records, bit for
+//! bit, whatever the speed of the machine (but for the tick a board's log
+//! line lands in, which a serial line's timing may shift by one); a link
+//! that fails mid-run still leaves all four outputs, complete up to the
+//! last tick done, and the run then returns the link's error.
+
+mod perturbations;
+mod power;
+mod run;
+
+use std::time::Instant;
+
+use emergent_firmware::schema::BodySchema;
+use emergent_twin::world::{ActuatorCommand, GroundTruth, PlanarPose, StationPhase, World};
+
+use crate::body_adapter::{ACTUATORS, BodyAdapter, SENSORS};
+use crate::error::RigError;
+use crate::life::StartingLife;
+use crate::link::serial::SerialStats;
+use crate::link::{Boot, Introspection, Link, LinkError};
+use crate::scenario::{RescuePolicy, Scenario, derive_seed};
+use crate::signals::{Event, EventKind, StationState, TickRecord, Truth};
+use perturbations::{Schedule, apply, describe};
+use power::Power;
+pub use run::{Outputs, RunOptions, RunOutcome, check, run};
+
+/// Force on the robot's front shell above which a touch is a collision,
+/// newtons: the default bumper switch's closing force, so a collision is
+/// what a stock bumper would feel whatever the body's own switch is set
+/// to. Collisions are ground truth ([`GroundTruth::bumper_force_n`] of the
+/// tick's last substep), edge-detected: one event per touch.
+pub const COLLISION_FORCE_N: f32 = 2.0;
+
+/// What one tick did, as the observers get it.
+#[derive(Clone, Copy, Debug)]
+pub struct Tick<'a> {
+    /// The tick as observed, ground truth included.
+    pub record: &'a TickRecord,
+    /// What happened during it (the start's boot with the first tick).
+    pub events: &'a [Event],
+    /// Wall time of the link's exchange, nanoseconds (0 while unpowered).
+    pub tick_ns: u64,
+}
+
+/// How a lockstep ended.
+#[derive(Clone, Debug)]
+pub struct LockstepEnd {
+    /// The organism's life as a blob; `None` if the link failed (the
+    /// board's life is out of reach).
+    pub life: Option<Vec<u8>>,
+    /// The twin's state and the organism's life, hashed: equal runs have
+    /// equal hashes.
+    pub state_hash: u64,
+    /// Non-finite sensor values the body adapter clamped.
+    pub clamped_inputs: u64,
+    /// How the serial line fared, if there is one.
+    pub serial: Option<SerialStats>,
+    /// Events no tick delivered: the board's last words and, after a link
+    /// failure, what the failed tick had done.
+    pub events: Vec<Event>,
+}
+
+/// One run's loop: the twin, the body, the firmware's link, and what the
+/// loop remembers from tick to tick.
+pub struct Lockstep<'a> {
+    scenario: &'a Scenario,
+    link: &'a mut dyn Link,
+    schema: BodySchema<SENSORS, ACTUATORS>,
+    world: World,
+    adapter: BodyAdapter,
+    perturbations: Schedule<'a>,
+    power: Power,
+    edges: Edges,
+    /// The next tick's number.
+    next_tick: u32,
+    /// The last tick begun, for the board's last words.
+    last_tick: u32,
+    /// Whether `events` went out with a tick (and are cleared before the next).
+    delivered: bool,
+    /// Whether the link failed: no more ticks, and the life is out of reach.
+    link_failed: bool,
+    events: Vec<Event>,
+    /// The last tick's record.
+    record: Option<TickRecord>,
+}
+
+impl<'a> Lockstep<'a> {
+    /// Builds the twin and the body of `scenario`, configures the firmware
+    /// over `link` and, with `life`, restores it. The boot is the first
+    /// tick's event.
+    ///
+    /// # Errors
+    /// A [`RigError`] if the scenario's body or world cannot be built, the
+    /// link refuses the configuration, or `life` does not restore
+    /// ([`RigError::Life`]).
+    pub fn new(
+        scenario: &'a Scenario,
+        link: &'a mut dyn Link,
+        life: Option<&StartingLife>,
+    ) -> Result<Self, RigError> {
+        let config = scenario.config::<SENSORS, ACTUATORS>()?;
+        let wiring = scenario.wiring::<SENSORS, ACTUATORS>()?;
+        let world = World::new(
+            scenario.world.clone(),
+            derive_seed(scenario.run.seed, "twin"),
+        )?;
+        let adapter = BodyAdapter::new(world.channels(), &config.schema, &wiring)?;
+        let boot = link.configure(&config)?;
+        let newborn = if scenario.organism.forget_at_brownout {
+            Some(link.life_state()?)
+        } else {
+            None
+        };
+        if let Some(life) = life {
+            link.restore_life(&life.blob)
+                .map_err(|source| RigError::Life {
+                    path: life.path.clone(),
+                    source,
+                })?;
+        }
+        let mut lockstep = Self {
+            scenario,
+            link,
+            schema: config.schema,
+            world,
+            adapter,
+            perturbations: Schedule::new(&scenario.perturbations),
+            power: Power::new(newborn),
+            edges: Edges::default(),
+            next_tick: 0,
+            last_tick: 0,
+            delivered: false,
+            link_failed: false,
+            events: Vec::new(),
+            record: None,
+        };
+        lockstep.event(EventKind::Boot {
+            restored: boot.restored || life.is_some(),
+        });
+        lockstep.board_logs();
+        Ok(lockstep)
+    }
+
+    /// The body the firmware was configured with.
+    pub fn schema(&self) -> &BodySchema<SENSORS, ACTUATORS> {
+        &self.schema
+    }
+
+    /// Advances one control tick and says what happened.
+    ///
+    /// # Errors
+    /// [`RigError::Link`] if the link failed: the lockstep is stopped (a
+    /// further tick fails with [`LinkError::NotRunning`]), but every tick
+    /// before stands and [`Lockstep::finish`] still ends the run. Any other
+    /// error (the twin refused a perturbation, a rescue or an action) is
+    /// the run's end.
+    pub fn tick(&mut self) -> Result<Tick<'_>, RigError> {
+        if self.link_failed {
+            return Err(RigError::Link(LinkError::NotRunning));
+        }
+        if self.delivered {
+            self.events.clear();
+            self.delivered = false;
+        }
+        let tick = self.next_tick;
+        self.last_tick = tick;
+        let sim_s = f64::from(tick) / f64::from(self.scenario.run.tick_hz);
+
+        self.perturb(sim_s)?;
+        let step = self.world.step(self.scenario.run.substeps_per_tick());
+        self.follow_rail(step.rail_on, sim_s)?;
+        self.rescue(sim_s)?;
+        let exchanged = self.exchange()?;
+        let truth = self.world.ground_truth();
+        self.edges.observe(&truth, tick, &mut self.events);
+        let inside = exchanged.introspection.unwrap_or_default();
+        let record = self.record.insert(TickRecord {
+            tick,
+            sim_s,
+            sensors: exchanged.sensors,
+            actions: exchanged.actions,
+            physiology: inside.physiology,
+            drives: inside.drives,
+            fuzz: inside.fuzz,
+            truth: Truth {
+                x_m: truth.pose.x_m,
+                y_m: truth.pose.y_m,
+                yaw_deg: truth.pose.yaw_deg,
+                soc: truth.soc,
+                contact: truth.circuit_closed,
+                pin_compression_m: truth.pins.map(|p| p.compression_m),
+                pin_force_n: truth.pins.map(|p| p.force_n),
+                charge_current_a: truth.charge_current_a,
+                battery_v: truth.battery_v,
+                station_state: station_state(truth.station),
+                powered: self.power.powered,
+            },
+        });
+        self.next_tick = tick.saturating_add(1);
+        self.delivered = true;
+        Ok(Tick {
+            record,
+            events: &self.events,
+            tick_ns: exchanged.tick_ns,
+        })
+    }
+
+    /// Ends the run: the organism's life (out of reach after a link
+    /// failure), the run's state hash, and the events no tick delivered.
+    ///
+    /// # Errors
+    /// [`RigError::Link`] if a working link does not give the life up.
+    pub fn finish(mut self) -> Result<LockstepEnd, RigError> {
+        let life = if self.link_failed {
+            None
+        } else {
+            Some(self.link.life_state()?)
+        };
+        if self.delivered {
+            self.events.clear();
+        }
+        // The board's last words: after the final exchange, or the failed one.
+        let tick = self.last_tick;
+        self.board_logs_at(tick);
+        // The board's life is out of reach after a failure; the hash
+        // covers the twin alone.
+        let state_hash = fnv1a(self.world.state_hash(), life.as_deref().unwrap_or(&[]));
+        Ok(LockstepEnd {
+            life,
+            state_hash,
+            clamped_inputs: self.adapter.clamped_inputs(),
+            serial: self.link.serial_stats(),
+            events: self.events,
+        })
+    }
+
+    /// An event at the current tick.
+    fn event(&mut self, kind: EventKind) {
+        self.events.push(Event {
+            tick: self.next_tick,
+            kind,
+        });
+    }
+
+    /// Moves the lines the board logged since the last call into the events.
+    fn board_logs(&mut self) {
+        self.board_logs_at(self.next_tick);
+    }
+
+    fn board_logs_at(&mut self, tick: u32) {
+        let logs = self.link.take_board_logs();
+        self.events.extend(logs.into_iter().map(|log| Event {
+            tick,
+            kind: EventKind::BoardLog(log),
+        }));
+    }
+
+    /// Marks the link failed and says so.
+    fn link_failure(&mut self, e: LinkError) -> RigError {
+        self.link_failed = true;
+        RigError::Link(e)
+    }
+
+    /// Applies the perturbations due by `sim_s`.
+    fn perturb(&mut self, sim_s: f64) -> Result<(), RigError> {
+        while let Some(p) = self.perturbations.due(sim_s) {
+            apply(&mut self.world, &mut self.adapter, &self.schema, &p.action)?;
+            self.event(EventKind::Perturbation {
+                what: describe(&p.action),
+            });
+        }
+        Ok(())
+    }
+
+    /// Follows the twin's supply rail: a brownout cuts the firmware's
+    /// power, a recovery boots it (a forgetful organism as a newborn).
+    fn follow_rail(&mut self, rail_on: bool, sim_s: f64) -> Result<(), RigError> {
+        if self.power.powered && !rail_on {
+            self.link.power_off();
+            self.power.brownout(sim_s);
+            self.event(EventKind::Brownout);
+        } else if !self.power.powered && rail_on {
+            let booted = self
+                .link
+                .power_on()
+                .and_then(|boot| match &self.power.newborn {
+                    Some(blob) => self.link.restore_life(blob).map(|()| Boot {
+                        restored: false,
+                        ..boot
+                    }),
+                    None => Ok(boot),
+                });
+            self.board_logs();
+            let boot = booted.map_err(|e| self.link_failure(e))?;
+            self.power.boot();
+            self.event(EventKind::Boot {
+                restored: boot.restored,
+            });
+        }
+        Ok(())
+    }
+
+    /// Lets the scenario's rescue policy help a robot that has been dark
+    /// long enough.
+    fn rescue(&mut self, sim_s: f64) -> Result<(), RigError> {
+        let Some(dark_s) = self.power.dark_for_s(sim_s) else {
+            return Ok(());
+        };
+        let how = match self.scenario.rescue {
+            RescuePolicy::Caretaker { after_s } if dark_s >= after_s => {
+                self.world.teleport_robot(docked_pose(&self.world))?;
+                "caretaker put the robot on the dock"
+            }
+            RescuePolicy::BatterySwap { after_s } if dark_s >= after_s => {
+                self.world.set_soc(1.0)?;
+                "battery swapped for a full one"
+            }
+            _ => return Ok(()),
+        };
+        self.power.rescued();
+        self.event(EventKind::Rescue { how: how.into() });
+        Ok(())
+    }
+
+    /// Reads the sensors and, if the firmware is powered, hands it the
+    /// frame and its action to the twin.
+    fn exchange(&mut self) -> Result<Exchange, RigError> {
+        // Every tick, powered or not: reading advances the sensors' noise.
+        let physical = self.world.sense();
+        if !self.power.powered {
+            self.world.set_actuators(ActuatorCommand::default())?;
+            return Ok(Exchange::default());
+        }
+        self.adapter.present(physical);
+        let frame = self.adapter.sample(self.next_tick);
+        let started = Instant::now();
+        let answered = self.link.tick(&frame);
+        let tick_ns = started.elapsed().as_nanos() as u64;
+        self.board_logs();
+        let answer = answered.map_err(|e| self.link_failure(e))?;
+        self.world
+            .set_actuators(self.adapter.actuate(&answer.action))?;
+        Ok(Exchange {
+            sensors: frame.counts[..self.schema.sensors.len()].to_vec(),
+            actions: answer.action.counts[..self.schema.actuators.len()].to_vec(),
+            introspection: answer.introspection,
+            tick_ns,
+        })
+    }
+}
+
+/// What a tick's exchange with the firmware gave (nothing while unpowered).
+#[derive(Default)]
+struct Exchange {
+    sensors: Vec<i16>,
+    actions: Vec<i16>,
+    introspection: Option<Introspection>,
+    /// Wall time of the link's answer, nanoseconds.
+    tick_ns: u64,
+}
+
+/// Dock contact and collision, remembered from the last tick so that each
+/// change becomes one event.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+struct Edges {
+    contact: bool,
+    colliding: bool,
+}
+
+impl Edges {
+    /// Pushes the events of the changes from the last tick to `truth`.
+    fn observe(&mut self, truth: &GroundTruth, tick: u32, events: &mut Vec<Event>) {
+        let mut push = |kind| events.push(Event { tick, kind });
+        match (self.contact, truth.circuit_closed) {
+            (false, true) => push(EventKind::DockContact),
+            (true, false) => push(EventKind::DockRelease),
+            _ => {}
+        }
+        let colliding = truth.bumper_force_n > COLLISION_FORCE_N;
+        if colliding && !self.colliding {
+            push(EventKind::Collision);
+        }
+        self.contact = truth.circuit_closed;
+        self.colliding = colliding;
+    }
+}
+
+/// The pose a caretaker leaves the robot in: seated in the dock, facing in.
+fn docked_pose(world: &World) -> PlanarPose {
+    let d = world.config().dock.pose;
+    PlanarPose::new(d.x_m, d.y_m, d.yaw_deg + 180.0)
+}
+
+fn station_state(phase: StationPhase) -> StationState {
+    match phase {
+        StationPhase::Idle | StationPhase::Unpowered => StationState::Idle,
+        StationPhase::Charging => StationState::Charging,
+        StationPhase::Full => StationState::Full,
+        StationPhase::Fault => StationState::Fault,
+    }
+}
+
+/// FNV-1a over bytes, to fold the organism's life into the run's hash.
+fn fnv1a(seed: u64, bytes: &[u8]) -> u64 {
+    bytes.iter().fold(seed ^ 0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3)
+    })
+}

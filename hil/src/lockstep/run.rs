@@ -1,0 +1,256 @@
+//! A whole run: the driver that ticks a [`Lockstep`] over the scenario's
+//! length, the observers that see every tick (telemetry, summary, report,
+//! expectations), progress, and the outputs.
+//!
+//! What it must not know: what happens inside a tick. Invariant: a link
+//! that fails mid-run still leaves all four outputs, complete up to the
+//! last tick done, and the run then returns the link's error.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use emergent_firmware::schema::BodySchema;
+use emergent_twin::world::World;
+
+use super::{Lockstep, LockstepEnd, Tick};
+use crate::body_adapter::{ACTUATORS, SENSORS};
+use crate::error::RigError;
+use crate::expectation::Checker;
+use crate::life::StartingLife;
+use crate::link::Link;
+use crate::progress::{Progress, RunProgress};
+use crate::record::{
+    self, ExpectationResult, ReportBuilder, RunMeta, Summary, SummaryBuilder, TelemetryWriter,
+};
+use crate::scenario::Scenario;
+
+/// Which files a run writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Outputs {
+    /// `summary.json`, `telemetry.mcap`, `report.html` and `junit.xml`.
+    All,
+    /// `summary.json` alone: what a sweep of many runs keeps (a two-hour
+    /// recording is tens of megabytes).
+    SummaryOnly,
+}
+
+/// How a run is carried out and where it goes.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    /// Directory for the outputs.
+    pub out_dir: PathBuf,
+    /// Which outputs.
+    pub outputs: Outputs,
+    /// A life-state blob to start from and save back to.
+    pub life: Option<PathBuf>,
+    /// How progress is shown.
+    pub progress: Progress,
+    /// Where the firmware runs, as the summary names it (`native`, `qemu` ...).
+    pub backend: String,
+}
+
+/// What a run produced.
+#[derive(Clone, Debug)]
+pub struct RunOutcome {
+    /// The summary as written to `summary.json`.
+    pub summary: Summary,
+    /// Whether every expectation passed.
+    pub passed: bool,
+}
+
+/// The observers of a run: they see every tick and write the outputs.
+struct Observers {
+    telemetry: Option<TelemetryWriter>,
+    report: ReportBuilder,
+    summary: SummaryBuilder,
+    checker: Checker,
+}
+
+impl Observers {
+    fn new(
+        scenario: &Scenario,
+        schema: &BodySchema<SENSORS, ACTUATORS>,
+        options: &RunOptions,
+        life: Option<&StartingLife>,
+    ) -> Result<Self, RigError> {
+        let run = &scenario.run;
+        let telemetry = match options.outputs {
+            Outputs::All => {
+                let meta = RunMeta {
+                    scenario_toml: scenario.source.clone(),
+                    scenario_name: scenario.name.clone(),
+                    seed: run.seed,
+                    tick_hz: run.tick_hz,
+                    physics_hz: run.physics_hz,
+                    fingerprint: schema.fingerprint(),
+                    sensor_names: schema.sensors.iter().map(|c| c.name.to_string()).collect(),
+                    actuator_names: schema
+                        .actuators
+                        .iter()
+                        .map(|c| c.name.to_string())
+                        .collect(),
+                    initial_life: life.map(|l| l.blob.clone()),
+                };
+                Some(TelemetryWriter::create(
+                    &options.out_dir.join("telemetry.mcap"),
+                    &meta,
+                )?)
+            }
+            Outputs::SummaryOnly => None,
+        };
+        let arena = &scenario.world.arena;
+        Ok(Self {
+            telemetry,
+            report: ReportBuilder::new(),
+            summary: SummaryBuilder::new(
+                &scenario.name,
+                run.seed,
+                run.tick_hz,
+                (f64::from(arena.size_x_m), f64::from(arena.size_y_m)),
+            ),
+            checker: Checker::new(&scenario.expectations, &scenario.signal_names()),
+        })
+    }
+
+    fn observe(&mut self, tick: &Tick<'_>) -> Result<(), RigError> {
+        if let Some(telemetry) = &mut self.telemetry {
+            telemetry.tick(tick.record)?;
+            telemetry.events(tick.events)?;
+            self.report.observe(tick.record, tick.events);
+        }
+        self.summary.observe(tick.record, tick.events, tick.tick_ns);
+        self.checker.observe(tick.record, tick.events);
+        Ok(())
+    }
+
+    /// The summary with its verdicts, and the outputs written.
+    fn finish(
+        self,
+        scenario: &Scenario,
+        options: &RunOptions,
+        end: &LockstepEnd,
+        wall_s: f64,
+    ) -> Result<RunOutcome, RigError> {
+        let Self {
+            mut telemetry,
+            report,
+            summary,
+            checker,
+        } = self;
+        if let Some(telemetry) = &mut telemetry {
+            telemetry.events(&end.events)?;
+        }
+        let mut summary = summary.finish(wall_s, end.state_hash, end.clamped_inputs, Vec::new());
+        summary.controller = scenario.run.controller.name().into();
+        summary.backend = options.backend.clone();
+        summary.serial = end.serial;
+        let verdicts = checker.finish(&|field| summary.field(field));
+        let passed = verdicts.iter().all(|v| v.passed);
+        summary.expectations = verdicts
+            .into_iter()
+            .map(|v| ExpectationResult {
+                name: v.name,
+                passed: v.passed,
+                detail: v.detail,
+            })
+            .collect();
+
+        summary.write(&options.out_dir.join("summary.json"))?;
+        if let Some(telemetry) = telemetry {
+            telemetry.finish()?;
+            report.finish(
+                &summary,
+                &scenario.world,
+                &options.out_dir.join("report.html"),
+            )?;
+            record::write_junit(&summary, &options.out_dir.join("junit.xml"))?;
+        }
+        Ok(RunOutcome { summary, passed })
+    }
+}
+
+/// Everything a run of `scenario` would refuse before its first tick: its
+/// body and wiring, the summary fields its expectations name, its world.
+/// Returns the body.
+///
+/// # Errors
+/// The first [`RigError`] a run would meet.
+pub fn check(scenario: &Scenario) -> Result<BodySchema<SENSORS, ACTUATORS>, RigError> {
+    let config = scenario.config::<SENSORS, ACTUATORS>()?;
+    scenario.wiring::<SENSORS, ACTUATORS>()?;
+    check_summary_fields(scenario)?;
+    World::new(scenario.world.clone(), 0)?;
+    Ok(config.schema)
+}
+
+/// Refuses `summary.<field>` expectations naming no summary field before a
+/// long run, rather than failing them at its end.
+fn check_summary_fields(scenario: &Scenario) -> Result<(), RigError> {
+    for field in scenario.summary_fields() {
+        if !Summary::FIELDS.contains(&field) {
+            return Err(RigError::Body(format!(
+                "{}: an expectation compares `summary.{field}`, which summary.json does not have; fields: {}",
+                scenario.origin,
+                Summary::FIELDS.join(", ")
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Runs `scenario` over `link` and writes the outputs.
+///
+/// # Errors
+/// A [`RigError`] if the run cannot start, an output cannot be written, or
+/// the link fails (then after writing every output up to the last tick).
+pub fn run(
+    scenario: &Scenario,
+    link: &mut dyn Link,
+    options: &RunOptions,
+) -> Result<RunOutcome, RigError> {
+    check_summary_fields(scenario)?;
+    std::fs::create_dir_all(&options.out_dir).map_err(|e| RigError::Output {
+        path: options.out_dir.clone(),
+        source: e,
+    })?;
+    let life = match &options.life {
+        Some(path) => StartingLife::read(path)?,
+        None => None,
+    };
+    let mut lockstep = Lockstep::new(scenario, link, life.as_ref())?;
+    let mut observers = Observers::new(scenario, lockstep.schema(), options, life.as_ref())?;
+
+    let total_ticks = (scenario.run.duration_s * f64::from(scenario.run.tick_hz)).round() as u64;
+    let mut progress = RunProgress::start(&options.progress, total_ticks);
+    let wall = Instant::now();
+    // A link that fails mid-run ends the loop; the ticks done are still
+    // recorded in full before the error is returned.
+    let mut link_failure = None;
+    for _ in 0..total_ticks {
+        match lockstep.tick() {
+            Ok(tick) => {
+                observers.observe(&tick)?;
+                progress.observe(tick.record, tick.events);
+            }
+            Err(RigError::Link(e)) => {
+                link_failure = Some(e);
+                break;
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    progress.finish();
+
+    let end = lockstep.finish()?;
+    if let (Some(path), Some(blob)) = (&options.life, &end.life) {
+        std::fs::write(path, blob).map_err(|e| RigError::Output {
+            path: path.clone(),
+            source: e,
+        })?;
+    }
+    let outcome = observers.finish(scenario, options, &end, wall.elapsed().as_secs_f64())?;
+    match link_failure {
+        Some(e) => Err(RigError::Link(e)),
+        None => Ok(outcome),
+    }
+}
