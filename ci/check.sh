@@ -8,6 +8,9 @@ cargo fmt --all -- --check
 echo "::: clippy"
 cargo clippy --workspace --all-targets -- -D warnings
 
+echo "::: API docs (broken links and stale argument names are errors)"
+RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --workspace
+
 echo "::: the RV32 board image, which hil/tests/qemu_board.rs boots in QEMU"
 cargo build -p emergent-qemu --release --target riscv32imc-unknown-none-elf
 

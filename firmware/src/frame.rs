@@ -19,6 +19,7 @@ pub struct SensorFrame<const S: usize> {
 
 impl<const S: usize> SensorFrame<S> {
     /// A frame of zeros at `tick`.
+    #[must_use]
     pub const fn zeroed(tick: u32) -> Self {
         Self {
             tick,
@@ -51,6 +52,7 @@ pub struct ActionFrame<const A: usize> {
 
 impl<const A: usize> ActionFrame<A> {
     /// An all-zero action at `tick`.
+    #[must_use]
     pub const fn zeroed(tick: u32) -> Self {
         Self {
             tick,

@@ -12,7 +12,7 @@
 //!
 //! Promises, each defended by a test or a property suite:
 //! - `no_std`, no `alloc`, no `unsafe` (with feature `defmt`, only the
-//!   defmt logger's impl in [`agent::defmt_log`]);
+//!   defmt logger's impl in `agent::defmt_log`);
 //! - a tick never allocates and touches a bounded subset of memory;
 //! - the same schema, parameters and seed give the same actions, bit for bit;
 //! - decoding a life-state blob never panics.

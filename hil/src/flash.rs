@@ -149,6 +149,7 @@ impl Chip {
 
 /// The tool run that flashes `image`: espflash over `port` (or the port it
 /// finds), or probe-rs through a debug probe.
+#[must_use]
 pub fn flash_invocation(chip: Chip, port: Option<&str>, probe: bool, image: &Path) -> Invocation {
     let mut args: Vec<OsString> = Vec::new();
     let (tool, install) = if probe {
@@ -170,6 +171,7 @@ pub fn flash_invocation(chip: Chip, port: Option<&str>, probe: bool, image: &Pat
 }
 
 /// The tool run that shows the board on `port` (or the port espflash finds).
+#[must_use]
 pub fn board_info_invocation(port: Option<&str>) -> Invocation {
     let mut args: Vec<OsString> = ["board-info", "--non-interactive"]
         .map(OsString::from)

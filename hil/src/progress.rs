@@ -27,6 +27,7 @@ pub enum Progress {
 }
 
 /// A bar over `total` ticks (or approaches), hidden unless `enabled`.
+#[must_use]
 pub fn bar(enabled: bool, total: u64) -> ProgressBar {
     let bar = ProgressBar::with_draw_target(
         Some(total),
@@ -64,6 +65,7 @@ pub struct RunProgress {
 
 impl RunProgress {
     /// Progress over a run of `total_ticks`, shown as `progress` says.
+    #[must_use = "a run's progress shows nothing unless it is fed ticks and finished"]
     pub fn start(progress: &Progress, total_ticks: u64) -> Self {
         let (bar, own) = match progress {
             Progress::Hidden => (bar(false, total_ticks), true),
@@ -79,7 +81,7 @@ impl RunProgress {
         }
     }
 
-    /// Takes one tick in; the bar moves every [`UPDATE_EVERY_TICKS`].
+    /// Takes one tick in; the bar moves every 20 ticks.
     pub fn observe(&mut self, record: &TickRecord, events: &[Event]) {
         self.contacts += events
             .iter()

@@ -220,6 +220,7 @@ impl Station {
     }
 
     /// Advance the controller with the latest measurements.
+    #[must_use = "the output holds this step's power-stage setpoints and emitters"]
     pub fn step(&mut self, inputs: StationInputs) -> StationOutput {
         let now = inputs.now_ms;
         if self.state != StationState::Fault

@@ -7,7 +7,7 @@
 //! loop forwards whole frames between polls.
 //!
 //! What it must not know: defmt, the port, critical sections (the logger in
-//! [`super::defmt_log`] guards it).
+//! `super::defmt_log` guards it).
 //!
 //! Invariants: a frame is queued whole or not at all; a frame longer than
 //! [`DEFMT_FRAME_LEN`] or arriving while `DEPTH` frames wait is dropped and

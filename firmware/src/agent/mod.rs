@@ -38,7 +38,7 @@
 //! [`ReadReady`] reports) and handles at most one frame per call; the
 //! organism ticks exactly once per accepted sensor frame; the tick cost
 //! brackets the organism tick only; nothing allocates, panics or uses
-//! `unsafe` (but the defmt logger's impl, [`defmt_log`], with feature
+//! `unsafe` (but the defmt logger's impl, `defmt_log`, with feature
 //! `defmt`).
 //!
 //! Logs: [`Agent::log`] sends a line of text; a board built with feature

@@ -1,4 +1,9 @@
 //! The `rig` command line: definitions only, no logic.
+//!
+//! The doc comments here are `rig --help`'s text, written for a terminal
+//! (`[default: …]`, `qemu[:IMAGE]`, `<scenario name>`), so rustdoc's link
+//! and HTML checks do not apply to them.
+#![allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)]
 
 use std::num::NonZeroUsize;
 use std::path::PathBuf;

@@ -3,7 +3,7 @@
 //!
 //! Errors print as [`crate::error::report_error`] does: the first line
 //! names the file, key or byte at fault, then `caused by:` lines, then a
-//! `hint:`. Output goes through [`Stdout`], so a reader that goes away
+//! `hint:`. Output goes through `stdout::Stdout`, so a reader that goes away
 //! (`rig run … | head -1`) ends it quietly and the exit code stands.
 
 pub mod args;

@@ -47,6 +47,7 @@ impl std::fmt::Display for LinkBudget {
 
 impl LinkBudget {
     /// The budget of a body of `sensors` and `actuators` channels.
+    #[must_use]
     pub fn new(sensors: usize, actuators: usize, tick_hz: u32, baud: u32) -> Self {
         // One byte of enum tag in front of each message.
         let sensor = frame_max_len(1 + sensor_frame_msg_max_len(sensors));

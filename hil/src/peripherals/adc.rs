@@ -1,5 +1,5 @@
 //! Virtual analogue inputs behind the firmware's
-//! [`Adc`](emergent_firmware::board::Adc) trait: a presented input voltage,
+//! [`emergent_firmware::board::Adc`] trait: a presented input voltage,
 //! quantised to the converter's bits and saturated at its rails.
 //!
 //! Two signal shapes cover the reference board:

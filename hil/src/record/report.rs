@@ -86,6 +86,7 @@ impl Default for ReportBuilder {
 
 impl ReportBuilder {
     /// An empty report.
+    #[must_use]
     pub fn new() -> Self {
         Self {
             buckets: Decimator::new(BUCKETS),

@@ -2,11 +2,11 @@
 //! conditions × axis values, and `rig merge` turns the rows of one or more
 //! sweeps (or shards of one) into a table with confidence intervals.
 //!
-//! - [`file`]: the sweep file; [`conditions`]: the built-in ablations and
+//! - [`mod@file`]: the sweep file; [`conditions`]: the built-in ablations and
 //!   comparators; [`plan`]: the ordered runs and shards;
 //! - [`execute`]: runs them on local cores, one row file each, resuming
 //!   past finished rows; [`row`]: what a row holds;
-//! - [`merge`]: the statistics, the tables and the HTML report.
+//! - [`mod@merge`]: the statistics, the tables and the HTML report.
 //!
 //! What it must not know: how a run is driven (it calls
 //! [`crate::lockstep::run`]) or what a condition does to the organism (it
