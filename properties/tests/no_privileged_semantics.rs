@@ -1,7 +1,12 @@
 //! Invariant: the core has no privileged channel semantics.
 //! - Permuting sensor channels together with the schema and couplings gives
-//!   the same actions for the same seed (actuators are not permuted, so the
-//!   "permuted accordingly" actions are the same actions).
+//!   the same actions for the same seed.
+//! - Permuting actuator channels together with the schema gives the same
+//!   actions, permuted the same way, and the same memory. This one runs
+//!   with the action noise ablated: the core draws its noise in actuator
+//!   order, so with noise a permuted body gets the same draws on other
+//!   actuators (a known gap against DESIGN.md's rule; noise keyed by the
+//!   actuator's descriptor would close it).
 //! - Renaming channels changes nothing.
 //! - The core's source names no channel.
 
@@ -62,6 +67,41 @@ proptest! {
             prop_assert_eq!(a.tick(f), b.tick(&g));
         }
         prop_assert_eq!(a.life().memory.occupied(), b.life().memory.occupied());
+    }
+
+    #[test]
+    fn permuting_actuators_with_their_schema_permutes_the_actions(
+        perm in Just((0..A).collect::<Vec<_>>()).prop_shuffle(),
+        raw in any_frames(120),
+        plausible in 0u32..300,
+        seed in any::<u64>(),
+    ) {
+        let mut base = config(seed);
+        base.ablations.no_noise = true;
+        let active = base.schema.actuators.len();
+        prop_assume!(perm[..active].iter().all(|p| *p < active));
+        // perm[old] = new position of actuator `old`.
+        let mut permuted = base.clone();
+        for (old, ch) in base.schema.actuators.iter().enumerate() {
+            permuted.schema.actuators[perm[old]] = ch.clone();
+        }
+        let mut a = Organism::<S, A, 256>::new();
+        let mut b = Organism::<S, A, 256>::new();
+        prop_assert!(a.configure(&base).is_ok());
+        prop_assert!(b.configure(&permuted).is_ok());
+        let stream: Vec<SensorFrame<S>> = (0..plausible)
+            .map(|t| plausible_frame(&base, t))
+            .chain(frames(&raw))
+            .collect();
+        for f in &stream {
+            let x = a.tick(f);
+            let y = b.tick(f);
+            for old in 0..active {
+                prop_assert_eq!(x.counts[old], y.counts[perm[old]], "tick {} actuator {}", f.tick, old);
+            }
+        }
+        prop_assert_eq!(a.life().memory.occupied(), b.life().memory.occupied());
+        prop_assert_eq!(a.life().spatial.occupied(), b.life().spatial.occupied());
     }
 
     #[test]
