@@ -96,8 +96,8 @@ proptest! {
         for f in &stream {
             let x = a.tick(f);
             let y = b.tick(f);
-            for old in 0..active {
-                prop_assert_eq!(x.counts[old], y.counts[perm[old]], "tick {} actuator {}", f.tick, old);
+            for (old, new) in perm.iter().enumerate().take(active) {
+                prop_assert_eq!(x.counts[old], y.counts[*new], "tick {} actuator {}", f.tick, old);
             }
         }
         prop_assert_eq!(a.life().memory.occupied(), b.life().memory.occupied());

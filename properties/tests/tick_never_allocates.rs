@@ -51,6 +51,9 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
+/// A counted check: the allocations it saw, and what it did.
+type Counted = fn() -> (usize, String);
+
 /// Allocations made by `f`.
 fn allocations_during(f: impl FnOnce()) -> usize {
     let before = ALLOCATIONS.load(Ordering::SeqCst);
@@ -106,7 +109,7 @@ fn native_link_ticks() -> (usize, String) {
 fn main() {
     let mut out = std::io::stdout();
     let mut err = std::io::stderr();
-    let tests: [(&str, fn() -> (usize, String)); 2] = [
+    let tests: [(&str, Counted); 2] = [
         (
             "organism_ticks_and_snapshot_encoding_never_allocate",
             organism_ticks,

@@ -15,9 +15,10 @@
 //!
 //! [`run`] is the driver: it ticks a lockstep over the scenario's length,
 //! feeds every tick to the observers (telemetry, summary, report,
-//! expectations) and the progress, and writes the outputs. The parts of a
-//! tick live beside it: [`perturbations`](self) (the schedule and what each
-//! does), the power state, and the run's driver and observers.
+//! expectations) and the progress, and writes the outputs. Beside this
+//! file: `perturbations.rs` (the schedule and what each one does),
+//! `power.rs` (powered, dark since when, the newborn life) and `run.rs`
+//! (the driver and its observers).
 //!
 //! What it must not do: read a wall clock inside a tick (wall time is only
 //! measured around the link, for `tick_ns`), or hand the firmware anything
