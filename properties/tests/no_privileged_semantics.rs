@@ -48,6 +48,10 @@ proptest! {
                         permute_index(channel, &perm);
                     }
                 }
+                Transform::FuelGauge(g) => {
+                    permute_index(&mut g.voltage, &perm);
+                    permute_index(&mut g.current, &perm);
+                }
             }
         }
         let mut a = Organism::<S, A, 256>::new();

@@ -488,14 +488,20 @@ mod tests {
         let c = gauge();
         let mut s = c.initial_state();
         let start = gauge_tick(&c, &mut s, 3300, 0);
-        let after_1_s = (0..20).map(|_| gauge_tick(&c, &mut s, 3500, -200)).last().unwrap_or(0.0);
+        let after_1_s = (0..20)
+            .map(|_| gauge_tick(&c, &mut s, 3500, -200))
+            .last()
+            .unwrap_or(0.0);
         let after_10_min = (0..12_000)
             .map(|_| gauge_tick(&c, &mut s, 3500, -200))
             .last()
             .unwrap_or(0.0);
         assert!(after_1_s - start < 0.001, "{start} → {after_1_s}");
         let expected = start + 200.0 * 600.0 / 360_000.0;
-        assert!((after_10_min - expected).abs() < 0.003, "{after_10_min} vs {expected}");
+        assert!(
+            (after_10_min - expected).abs() < 0.003,
+            "{after_10_min} vs {expected}"
+        );
     }
 
     #[test]

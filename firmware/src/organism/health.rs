@@ -103,7 +103,10 @@ mod tests {
         let o = crate::organism::tests::small(1);
         let h = o.memory_health();
         assert_eq!(h.contingencies, ContingencyHealth::default());
-        assert_eq!((h.places, h.place_entropy, h.place_value_spread), (0, ZERO, ZERO));
+        assert_eq!(
+            (h.places, h.place_entropy, h.place_value_spread),
+            (0, ZERO, ZERO)
+        );
     }
 
     #[test]
@@ -114,7 +117,10 @@ mod tests {
         }
         let h = o.memory_health();
         assert_eq!(h.age, 3000);
-        assert!(h.contingencies.live > 0 && h.contingencies.contexts > 0, "{h:?}");
+        assert!(
+            h.contingencies.live > 0 && h.contingencies.contexts > 0,
+            "{h:?}"
+        );
         assert!(h.contingencies.contexts <= h.contingencies.live);
         assert!(h.places > 0, "{h:?}");
     }

@@ -590,7 +590,11 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
         // The taxis features: slow readings where a channel has them.
         let mut steer = [ZERO; S];
         for (i, ch) in sensors.iter().enumerate() {
-            steer[i] = if ch.place_bins > 0 { life.slow[i] } else { now[i] };
+            steer[i] = if ch.place_bins > 0 {
+                life.slow[i]
+            } else {
+                now[i]
+            };
         }
         let features = d.pairs.features(&steer[..n]);
         let context = keys::mix32(place_key ^ (dominant << 28)) as u16;
@@ -620,7 +624,9 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
             applied_noise[i] = noise * life.rng.gaussian();
             let mut a = rho * before + (ONE - rho) * ch.drift + applied_noise[i];
             if !ab.no_taxis {
-                a += life.taxis.bias(dominant as usize, &features, i, p.taxis_max);
+                a += life
+                    .taxis
+                    .bias(dominant as usize, &features, i, p.taxis_max);
             }
             if let Some((code, score)) = contingency {
                 // Negative credit pushes the action away.
@@ -849,7 +855,11 @@ pub(crate) mod tests {
         let full = p.trend_full_scale;
         let content = Drives::default();
         let mut trend = [ZERO; VARIABLES];
-        assert_eq!(run_and_tumble(&content, &trend, &p), ONE, "content: plain noise");
+        assert_eq!(
+            run_and_tumble(&content, &trend, &p),
+            ONE,
+            "content: plain noise"
+        );
         // Hunger dominant and relieved at full rate while curiosity spikes
         // (contact is new): the dominant drive decides, not the sum.
         let mut feeding = Drives::default();

@@ -199,12 +199,24 @@ mod tests {
 
     #[test]
     fn permuted_channels_find_the_same_pairs_in_the_same_order() {
-        let s = [channel(1, 45), channel(1, -45), channel(4, 30), channel(4, -30)];
+        let s = [
+            channel(1, 45),
+            channel(1, -45),
+            channel(4, 30),
+            channel(4, -30),
+        ];
         let permuted = [s[2].clone(), s[0].clone(), s[3].clone(), s[1].clone()];
-        let hash = |c: &[SensorChannel; 4]| -> [u32; 4] { core::array::from_fn(|i| c[i].descriptor_hash()) };
+        let hash = |c: &[SensorChannel; 4]| -> [u32; 4] {
+            core::array::from_fn(|i| c[i].descriptor_hash())
+        };
         let a = MirrorPairs::of(&s, &hash(&s));
         let b = MirrorPairs::of(&permuted, &hash(&permuted));
-        let slow = [Fx::lit("0.9"), Fx::lit("0.1"), Fx::lit("0.6"), Fx::lit("0.2")];
+        let slow = [
+            Fx::lit("0.9"),
+            Fx::lit("0.1"),
+            Fx::lit("0.6"),
+            Fx::lit("0.2"),
+        ];
         let slow_permuted = [slow[2], slow[0], slow[3], slow[1]];
         assert_eq!(a.features(&slow), b.features(&slow_permuted));
     }
@@ -222,7 +234,11 @@ mod tests {
         }
         let max = Fx::lit("0.3");
         assert!(t.bias(3, &f, 1, max) > ZERO && t.bias(3, &f, 0, max) < ZERO);
-        assert_eq!(t.bias(0, &f, 1, max), ZERO, "another context learned nothing");
+        assert_eq!(
+            t.bias(0, &f, 1, max),
+            ZERO,
+            "another context learned nothing"
+        );
         let before = t.bias(3, &f, 1, max);
         for _ in 0..50 {
             t.trace(&[Fx::lit("-0.2"), Fx::lit("0.2")], &f, Fx::lit("0.8"));

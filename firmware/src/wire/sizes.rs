@@ -116,7 +116,10 @@ const ACTUATOR_CHANNEL_MAX_LEN: usize = varint_len(NAME_LEN) + NAME_LEN + U16 + 
 // 2 channels, i32 capacity, u16, the OCV table, i16, Fx), gain, offset,
 // inhibited, modulation.
 const TRANSFORM_MAX_LEN: usize = max(
-    max(TAG + U8 + 2 * FX, TAG + U8 + I16 + TAG + max(U8 + 2 * I16, U32)),
+    max(
+        TAG + U8 + 2 * FX,
+        TAG + U8 + I16 + TAG + max(U8 + 2 * I16, U32),
+    ),
     TAG + 2 * U8 + U32 + U16 + OCV_POINTS * I16 + I16 + FX,
 );
 const COUPLING_MAX_LEN: usize = TAG + TAG + TRANSFORM_MAX_LEN + FX + FX + U8 + FX;

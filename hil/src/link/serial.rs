@@ -29,11 +29,11 @@
 use std::io::{ErrorKind, Read, Write};
 use std::time::{Duration, Instant};
 
-use emergent_firmware::organism::health::MemoryHealth;
 use emergent_firmware::agent::{Accumulated, FrameAccumulator, Transfer, TransferStep};
 use emergent_firmware::frame::SensorFrame;
 use emergent_firmware::life_state;
 use emergent_firmware::organism::OrganismConfig;
+use emergent_firmware::organism::health::MemoryHealth;
 use emergent_firmware::wire::{
     self, BoardMessage, CHUNK_LEN, ErrorCode, Hello, HostMessage, LogLevel, MAX_CONFIG_LEN,
     MAX_FRAME_LEN, SensorFrameMsg, TransferChunk,

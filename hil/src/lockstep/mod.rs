@@ -223,7 +223,8 @@ impl<'a> Lockstep<'a> {
                 battery_v: truth.battery_v,
                 station_state: station_state(truth.station),
                 powered: self.power.powered,
-                dock_distance_m: truth.dock_frame_position_m[0].hypot(truth.dock_frame_position_m[1]),
+                dock_distance_m: truth.dock_frame_position_m[0]
+                    .hypot(truth.dock_frame_position_m[1]),
             },
         });
         let memory = if self.power.powered && tick % self.scenario.run.tick_hz == 0 {

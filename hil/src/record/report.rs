@@ -194,7 +194,8 @@ impl ReportBuilder {
 
         html.push_str("<h2>Summary</h2>\n<table>\n");
         let story = &s.storyline;
-        let or_none = |v: Option<f64>, unit: &str| v.map_or("none".into(), |v| format!("{v:.2}{unit}"));
+        let or_none =
+            |v: Option<f64>, unit: &str| v.map_or("none".into(), |v| format!("{v:.2}{unit}"));
         let rows: [(&str, String); 21] = [
             ("simulated time", format!("{:.1} s", s.sim_s)),
             ("wall time", format!("{:.2} s", s.wall_s)),
@@ -207,12 +208,33 @@ impl ReportBuilder {
             ("distance", format!("{:.2} m", s.distance_m)),
             ("brownouts", s.brownouts.to_string()),
             ("rescues", s.rescues.to_string()),
-            ("self-docks (begun hungry)", format!("{} ({})", story.self_docks, story.self_docks_hungry)),
-            ("docking episodes (≥ 5 s)", story.docking_episodes.to_string()),
-            ("seated per contact, median / p90", format!("{:.1} s / {:.1} s", story.seated_s_median, story.seated_s_p90)),
-            ("hunger onset SoC (median)", or_none(story.hunger_onset_soc, "")),
-            ("hungry share of time alive", format!("{:.3}", story.hungry_fraction)),
-            ("stall fraction off the dock", format!("{:.3}", story.stall_fraction)),
+            (
+                "self-docks (begun hungry)",
+                format!("{} ({})", story.self_docks, story.self_docks_hungry),
+            ),
+            (
+                "docking episodes (≥ 5 s)",
+                story.docking_episodes.to_string(),
+            ),
+            (
+                "seated per contact, median / p90",
+                format!(
+                    "{:.1} s / {:.1} s",
+                    story.seated_s_median, story.seated_s_p90
+                ),
+            ),
+            (
+                "hunger onset SoC (median)",
+                or_none(story.hunger_onset_soc, ""),
+            ),
+            (
+                "hungry share of time alive",
+                format!("{:.3}", story.hungry_fraction),
+            ),
+            (
+                "stall fraction off the dock",
+                format!("{:.3}", story.stall_fraction),
+            ),
             ("clamped inputs", s.clamped_inputs.to_string()),
             ("tick p50", format!("{} ns", s.tick_ns.p50)),
             ("tick max", format!("{} ns", s.tick_ns.max)),
@@ -495,9 +517,11 @@ fn time_svg(
             .map_err(|x| e(&x))?;
         let own = RGBColor(0, 110, 60).mix(0.35).filled();
         chart
-            .draw_series(self_docks.iter().map(|[a, b]| {
-                Rectangle::new([(a / 60.0, y0), (b / 60.0, y1)], own)
-            }))
+            .draw_series(
+                self_docks
+                    .iter()
+                    .map(|[a, b]| Rectangle::new([(a / 60.0, y0), (b / 60.0, y1)], own)),
+            )
             .map_err(|x| e(&x))?;
         let brownout: fn(&&&Bucket) -> bool = |b| b.brownouts > 0;
         let rescue: fn(&&&Bucket) -> bool = |b| b.rescues > 0;

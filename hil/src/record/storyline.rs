@@ -353,7 +353,12 @@ mod tests {
         }
 
         /// `seconds` of ticks with the truth and energy drive `make` gives.
-        fn run(&mut self, seconds: f64, mut make: impl FnMut(f64) -> (Truth, f32), events: &[EventKind]) {
+        fn run(
+            &mut self,
+            seconds: f64,
+            mut make: impl FnMut(f64) -> (Truth, f32),
+            events: &[EventKind],
+        ) {
             let ticks = (seconds * f64::from(HZ)).round() as u32;
             for k in 0..ticks {
                 let sim_s = f64::from(self.tick) / f64::from(HZ);
@@ -447,7 +452,11 @@ mod tests {
         assert_eq!(s.self_docks, 1);
         assert_eq!(s.self_docks_hungry, 1);
         assert_eq!(s.docking_episodes, 1);
-        assert!((s.seated_s_median - 90.0).abs() < 0.1, "{}", s.seated_s_median);
+        assert!(
+            (s.seated_s_median - 90.0).abs() < 0.1,
+            "{}",
+            s.seated_s_median
+        );
     }
 
     #[test]
@@ -469,7 +478,9 @@ mod tests {
         t.run(
             1.0,
             |_| (truth(0.0, 0.1, false, 0.0), 0.5),
-            &[EventKind::Rescue { how: "seated".into() }],
+            &[EventKind::Rescue {
+                how: "seated".into(),
+            }],
         );
         sit(&mut t, 120.0, true); // after a rescue: not far since
         let s = t.finish();
@@ -489,7 +500,11 @@ mod tests {
         let s = t.finish();
         assert_eq!(s.docking_episodes, 1);
         assert_eq!(s.self_docks, 1);
-        assert!((s.seated_s_median - 99.0).abs() < 0.2, "{}", s.seated_s_median);
+        assert!(
+            (s.seated_s_median - 99.0).abs() < 0.2,
+            "{}",
+            s.seated_s_median
+        );
     }
 
     #[test]
@@ -500,14 +515,21 @@ mod tests {
             100.0,
             |s| {
                 let soc = (0.6 - 0.006 * s) as f32;
-                (truth(0.0, 2.0, false, soc), if soc < 0.3 { 0.1 } else { 0.0 })
+                (
+                    truth(0.0, 2.0, false, soc),
+                    if soc < 0.3 { 0.1 } else { 0.0 },
+                )
             },
             &[],
         );
         let s = t.finish();
         let onset = s.hunger_onset_soc.expect("hunger began");
         assert!((onset - 0.3).abs() < 0.002, "{onset}");
-        assert!((s.hungry_fraction - 0.5).abs() < 0.01, "{}", s.hungry_fraction);
+        assert!(
+            (s.hungry_fraction - 0.5).abs() < 0.01,
+            "{}",
+            s.hungry_fraction
+        );
     }
 
     #[test]
@@ -517,19 +539,29 @@ mod tests {
         t.run(30.0, |_| (truth(3.0, 2.0, false, 0.5), 0.0), &[]); // standing still
         sit(&mut t, 60.0, false); // on the dock: not a stall
         let s = t.finish();
-        assert!((s.stall_fraction - 0.5).abs() < 0.02, "{}", s.stall_fraction);
+        assert!(
+            (s.stall_fraction - 0.5).abs() < 0.02,
+            "{}",
+            s.stall_fraction
+        );
     }
 
     #[test]
     fn rescues_early_in_life_make_a_positive_rescue_rate_drop() {
         let mut t = Trace::new();
-        let rescue = [EventKind::Rescue { how: "seated".into() }];
+        let rescue = [EventKind::Rescue {
+            how: "seated".into(),
+        }];
         t.run(1.0, |_| (truth(0.0, 0.1, false, 0.0), 0.5), &rescue);
         t.run(1.0, |_| (truth(0.0, 0.1, false, 0.0), 0.5), &rescue);
         wander(&mut t, 398.0, 2.0, false);
         let s = t.finish();
         // Two rescues in the first 100 s: 2 × 864 per day, none at the end.
-        assert!((s.rescue_rate_drop_per_day - 1728.0).abs() < 1e-6, "{}", s.rescue_rate_drop_per_day);
+        assert!(
+            (s.rescue_rate_drop_per_day - 1728.0).abs() < 1e-6,
+            "{}",
+            s.rescue_rate_drop_per_day
+        );
     }
 
     #[test]
@@ -542,7 +574,11 @@ mod tests {
         }
         let s = t.finish();
         assert_eq!(s.self_docks, 3);
-        assert!(s.self_dock_rate_gain_per_h > 0.0, "{}", s.self_dock_rate_gain_per_h);
+        assert!(
+            s.self_dock_rate_gain_per_h > 0.0,
+            "{}",
+            s.self_dock_rate_gain_per_h
+        );
         assert!(s.self_docks_per_alive_h > 0.0);
     }
 }

@@ -17,7 +17,7 @@
 use emergent_firmware::board::couplings::reference_couplings;
 use emergent_firmware::board::reference::{ACTUATORS, ReferenceBody, SENSORS, reference_body};
 use emergent_firmware::board::wiring::BoardWiring;
-use emergent_firmware::organism::coupling::{FuelGauge, ChargeSource, Coupling, Transform};
+use emergent_firmware::organism::coupling::{ChargeSource, Coupling, FuelGauge, Transform};
 use emergent_firmware::schema::BodySchema;
 use serde::Deserialize;
 
@@ -372,11 +372,11 @@ mod tests {
         }
         assert!(matches!(
             rows[0].transform,
-            Transform::ArcTangentEnergy {
+            Transform::FuelGauge(FuelGauge {
                 current: 0,
-                charge: ChargeSource::Channel { channel: 2, .. },
+                voltage: 2,
                 ..
-            }
+            })
         ));
         assert_eq!(chosen.schema.sensors[1].name.as_str(), "mic_level");
         assert_eq!(chosen.wiring.check(&chosen.schema), Ok(()));

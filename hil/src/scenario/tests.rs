@@ -8,7 +8,7 @@
 use std::path::{Path, PathBuf};
 
 use emergent_firmware::fixed_point::Fx;
-use emergent_firmware::organism::coupling::{Transform, Variable};
+use emergent_firmware::organism::coupling::{FuelGauge, Transform, Variable};
 use proptest::prelude::*;
 
 use super::*;
@@ -296,7 +296,11 @@ fn a_body_is_chosen_and_ordered_by_channel_name() {
     );
     assert!(matches!(
         config.couplings[0].transform,
-        Transform::ArcTangentEnergy { current: 2, .. }
+        Transform::FuelGauge(FuelGauge {
+            current: 2,
+            voltage: 1,
+            ..
+        })
     ));
     assert_eq!(config.couplings[1].target, Variable::Safety);
     let wiring = s.wiring::<16, 5>().expect("fits");

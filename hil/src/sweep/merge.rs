@@ -113,8 +113,14 @@ pub const FIGURES: [(&str, &str); 19] = [
     ("alive_h", "time alive (h)"),
     ("rescues_per_day", "rescues / day"),
     ("self_docks_per_alive_h", "self-docks / alive-hour"),
-    ("self_dock_rate_gain_per_h", "self-dock rate, 2nd − 1st half (/ h)"),
-    ("rescue_rate_drop_per_day", "rescues / day, 1st − last quarter"),
+    (
+        "self_dock_rate_gain_per_h",
+        "self-dock rate, 2nd − 1st half (/ h)",
+    ),
+    (
+        "rescue_rate_drop_per_day",
+        "rescues / day, 1st − last quarter",
+    ),
     ("self_docks_hungry_share", "self-docks begun hungry (share)"),
     ("seated_s_median", "seated per contact, median (s)"),
     ("seated_s_median_hungry", "seated, begun hungry, median (s)"),
@@ -201,7 +207,10 @@ fn by_seed(rows: &[&Row]) -> BTreeMap<u64, [f64; 2]> {
         .filter_map(|r| r.summary())
         .map(|s| {
             let l = &s.storyline;
-            (s.seed, [l.self_dock_rate_gain_per_h, l.rescue_rate_drop_per_day])
+            (
+                s.seed,
+                [l.self_dock_rate_gain_per_h, l.rescue_rate_drop_per_day],
+            )
         })
         .collect()
 }
@@ -296,18 +305,31 @@ fn group(rows: &[&Row]) -> Group {
         each(&|s| Some(f64::from(s.storyline.docking_episodes) / days(s))),
     );
     let story = |f: fn(&Storyline) -> Option<f64>| {
-        Estimate::of(&finished.iter().filter_map(|s| f(&s.storyline)).collect::<Vec<_>>())
+        Estimate::of(
+            &finished
+                .iter()
+                .filter_map(|s| f(&s.storyline))
+                .collect::<Vec<_>>(),
+        )
     };
     put(
         "self_docks_per_alive_h",
         story(|s| Some(s.self_docks_per_alive_h)).map(Estimate::non_negative),
     );
-    put("self_dock_rate_gain_per_h", story(|s| Some(s.self_dock_rate_gain_per_h)));
-    put("rescue_rate_drop_per_day", story(|s| Some(s.rescue_rate_drop_per_day)));
+    put(
+        "self_dock_rate_gain_per_h",
+        story(|s| Some(s.self_dock_rate_gain_per_h)),
+    );
+    put(
+        "rescue_rate_drop_per_day",
+        story(|s| Some(s.rescue_rate_drop_per_day)),
+    );
     put(
         "self_docks_hungry_share",
-        story(|s| (s.self_docks > 0).then(|| f64::from(s.self_docks_hungry) / f64::from(s.self_docks)))
-            .map(Estimate::fraction),
+        story(|s| {
+            (s.self_docks > 0).then(|| f64::from(s.self_docks_hungry) / f64::from(s.self_docks))
+        })
+        .map(Estimate::fraction),
     );
     put(
         "seated_s_median",
@@ -321,9 +343,18 @@ fn group(rows: &[&Row]) -> Group {
         "full_to_leave_s_median",
         story(|s| s.full_to_leave_s_median).map(Estimate::non_negative),
     );
-    put("hunger_onset_soc", story(|s| s.hunger_onset_soc).map(Estimate::fraction));
-    put("hungry_fraction", story(|s| Some(s.hungry_fraction)).map(Estimate::fraction));
-    put("stall_fraction", story(|s| Some(s.stall_fraction)).map(Estimate::fraction));
+    put(
+        "hunger_onset_soc",
+        story(|s| s.hunger_onset_soc).map(Estimate::fraction),
+    );
+    put(
+        "hungry_fraction",
+        story(|s| Some(s.hungry_fraction)).map(Estimate::fraction),
+    );
+    put(
+        "stall_fraction",
+        story(|s| Some(s.stall_fraction)).map(Estimate::fraction),
+    );
     let fraction =
         |f: &dyn Fn(&crate::record::Summary) -> Option<f64>| each(f).map(Estimate::fraction);
     put(
