@@ -481,6 +481,8 @@ pub struct DockConfig {
     pub pins: PinConfig,
     /// Compliant stop at the back of the pocket.
     pub soft_stop: SoftStopConfig,
+    /// Holding magnet behind the contacts.
+    pub magnet: MagnetConfig,
     /// Attractors.
     pub lures: LureConfig,
 }
@@ -503,12 +505,17 @@ impl Default for DockConfig {
             ramp_length_m: 0.12,
             pins: PinConfig::default(),
             soft_stop: SoftStopConfig::default(),
+            magnet: MagnetConfig::default(),
             lures: LureConfig::default(),
         }
     }
 }
 
 /// Spring-loaded pogo pins, pointing at the docked robot's centre.
+///
+/// The defaults are a common charging pogo pin: 3 mm of stroke, worked at
+/// 2 mm, 0.3 N at first touch rising to 0.54 N at the working compression
+/// and 0.66 N at full stroke.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PinConfig {
@@ -536,12 +543,12 @@ impl Default for PinConfig {
     fn default() -> Self {
         Self {
             angle_from_axis_deg: 35.0,
-            stiffness_n_per_m: 50.0,
-            preload_n: 0.08,
-            travel_m: 0.004,
-            nominal_compression_m: 0.0025,
+            stiffness_n_per_m: 120.0,
+            preload_n: 0.3,
+            travel_m: 0.003,
+            nominal_compression_m: 0.002,
             damping_n_s_per_m: 2.0,
-            min_contact_compression_m: 0.0005,
+            min_contact_compression_m: 0.0004,
             resistance_min_ohm: 0.03,
             resistance_max_ohm: 0.4,
         }
@@ -569,6 +576,47 @@ impl Default for SoftStopConfig {
             stiffness_n_per_m: 200.0,
             damping_n_s_per_m: 4.0,
             half_width_m: 0.03,
+        }
+    }
+}
+
+/// The holding magnet: a magnet behind the V-back apex, level with the
+/// pads, and a steel striker band curved along the inside of the robot's
+/// nose, in its bumper shell. The part of the band nearest the magnet is
+/// the part it pulls: on a round nose that faces the magnet whatever the
+/// robot's yaw, within the band's arc. This is how magnetic pogo-pin chargers hold a device on their
+/// contacts: the springs alone push a resting robot off the pins; the
+/// magnet's pull, stronger than the springs' push at the seat and falling
+/// steeply with distance, holds it there until the motors pull it away.
+///
+/// The pull follows the inverse square of the magnet–striker distance `D`,
+/// tapered to zero at `range_m` so it has no step:
+/// `F = F_seat·((g/D)² − (g/R)²) / (1 − (g/R)²)` for `g <= D < R`, where
+/// `g` is `seated_gap_m` and `R` is `range_m`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MagnetConfig {
+    /// Pull on the striker of a seated robot, newtons; zero means no magnet.
+    pub seated_pull_n: f32,
+    /// Magnet–striker distance of a seated robot (the dock's face plate and
+    /// the robot's shell lie between them), metres.
+    pub seated_gap_m: f32,
+    /// Magnet–striker distance from which on there is no pull, metres.
+    pub range_m: f32,
+    /// Half the arc of the striker band, either side of the nose, degrees.
+    pub striker_half_arc_deg: f32,
+}
+
+impl Default for MagnetConfig {
+    fn default() -> Self {
+        Self {
+            // Above the default pins' and soft stop's 0.99 N push at the seat,
+            // below what a quarter of reverse duty pulls away with.
+            seated_pull_n: 1.6,
+            seated_gap_m: 0.004,
+            range_m: 0.04,
+            // The funnel leaves a docked robot within about ±20° of the axis.
+            striker_half_arc_deg: 40.0,
         }
     }
 }
@@ -1246,6 +1294,29 @@ impl WorldConfig {
         non_negative(s.stiffness_n_per_m, "dock.soft_stop.stiffness_n_per_m")?;
         non_negative(s.damping_n_s_per_m, "dock.soft_stop.damping_n_s_per_m")?;
         non_negative(s.half_width_m, "dock.soft_stop.half_width_m")?;
+        let m = &d.magnet;
+        non_negative(m.seated_pull_n, "dock.magnet.seated_pull_n")?;
+        check(
+            m.seated_pull_n <= 20.0,
+            "dock.magnet.seated_pull_n",
+            "must be at most 20 N: past that no motor of this robot pulls away",
+        )?;
+        positive(m.seated_gap_m, "dock.magnet.seated_gap_m")?;
+        check(
+            m.seated_gap_m <= 0.05,
+            "dock.magnet.seated_gap_m",
+            "must be at most 0.05 m: a holding magnet acts across millimetres",
+        )?;
+        check(
+            m.range_m.is_finite() && m.range_m > m.seated_gap_m && m.range_m <= 0.5,
+            "dock.magnet.range_m",
+            "must be above dock.magnet.seated_gap_m and at most 0.5 m",
+        )?;
+        check(
+            m.striker_half_arc_deg.is_finite() && (0.0..=90.0).contains(&m.striker_half_arc_deg),
+            "dock.magnet.striker_half_arc_deg",
+            "must be between 0 and 90 (the band lines the nose)",
+        )?;
         let l = &d.lures;
         for (v, k) in [
             (l.led_intensity_cd, "dock.lures.led_intensity_cd"),
@@ -1486,6 +1557,31 @@ mod tests {
                 ..
             })
         ));
+    }
+
+    #[test]
+    fn a_magnet_out_of_its_physical_range_names_its_key() {
+        let cases: [(fn(&mut MagnetConfig), &str); 5] = [
+            (|m| m.seated_pull_n = -0.1, "dock.magnet.seated_pull_n"),
+            (|m| m.seated_pull_n = f32::NAN, "dock.magnet.seated_pull_n"),
+            (|m| m.seated_gap_m = 0.0, "dock.magnet.seated_gap_m"),
+            (|m| m.range_m = 0.003, "dock.magnet.range_m"),
+            (
+                |m| m.striker_half_arc_deg = 120.0,
+                "dock.magnet.striker_half_arc_deg",
+            ),
+        ];
+        for (spoil, want) in cases {
+            let mut c = WorldConfig::default();
+            spoil(&mut c.dock.magnet);
+            match c.validate() {
+                Err(ConfigError::Invalid { key, .. }) => assert_eq!(key, want),
+                other => panic!("{want}: {other:?}"),
+            }
+        }
+        let mut c = WorldConfig::default();
+        c.dock.magnet.seated_pull_n = 0.0;
+        assert_eq!(c.validate(), Ok(()), "a dock without a magnet is a dock");
     }
 
     #[test]

@@ -12,14 +12,17 @@
 //!   than caught on a corner;
 //! - a ramp rising `ramp_height_m` into a raised pocket floor;
 //! - a mast behind the V apex carrying the LED beacon, the directional beams and
-//!   the RF antenna.
+//!   the RF antenna;
+//! - the holding magnet on the axis, level with the pads, `seated_gap_m` behind
+//!   the nose of a seated robot.
 //!
-//! What it must not know: the robot's dynamics, the station's electronics. Pins
-//! and the soft stop are analytic springs (see `pins.rs`); this module only says
-//! where they are.
+//! What it must not know: the robot's dynamics, the station's electronics. Pins,
+//! the soft stop and the magnet are analytic forces (see `pins.rs`); this module
+//! only says where they are.
 //!
 //! Invariants: all colliders are fixed cuboids or cylinders in [`GROUP_STATIC`];
-//! building never panics for a validated config.
+//! building never panics for a validated config; a centred robot at the dock
+//! origin has its nose `seated_gap_m` from the magnet.
 
 use super::detmath as dm;
 use rapier3d::prelude::*;
@@ -93,6 +96,8 @@ pub struct DockGeometry {
     pub pins: [PinMount; 2],
     /// Soft stop face position along the axis (dock frame x), metres.
     pub stop_face_x_m: f32,
+    /// The holding magnet's pole face (world), metres.
+    pub magnet: Vector,
     /// LED beacon, beam emitters and RF antenna position (world), metres.
     pub emitter: Vector,
     /// Hum source (transformer) position (world), metres.
@@ -276,6 +281,7 @@ impl DockGeometry {
             frame: f,
             pins: [pin(1.0), pin(-1.0)],
             stop_face_x_m: -r + cfg.soft_stop.rest_compression_m,
+            magnet: f.point(-r - cfg.magnet.seated_gap_m, 0.0, z_pin),
             emitter: f.point(emitter_local.0, 0.0, cfg.lures.led_height_m),
             hum_source: f.point(emitter_local.0, 0.0, 0.03),
             warm_spot: f.point(0.0, 0.0, 0.03),

@@ -3,7 +3,8 @@
 //!
 //! What it does: [`World`] is built from a [`WorldConfig`] and a seed. [`World::step`]
 //! runs physics substeps; in each, the motor model turns duties into wheel torques,
-//! the dock's pins and soft stop push on the chassis, rapier integrates, the cell
+//! the dock's pins and soft stop push on the chassis and its magnet pulls the
+//! striker in the nose, rapier integrates, the cell
 //! drains, and the station controller steps and, with the circuit closed, charges
 //! the cell through the contact resistance. [`World::sense`] synthesises one
 //! [`SensorFrame`] in physical units. [`World::ground_truth`] is for observers.
@@ -147,7 +148,7 @@ impl World {
             arena.ground,
             &mut physics,
         );
-        let springs = DockSprings::new(&cfg.dock.pins, &cfg.dock.soft_stop, &cfg.robot.pads);
+        let springs = DockSprings::new(&cfg.dock, &cfg.robot.pads);
         let power = PowerTrain::new(&cfg.power, &cfg.robot, cfg.arena.ambient_temp_c)?;
         let beam_names: Vec<String> = cfg
             .dock
@@ -253,7 +254,10 @@ impl World {
             .springs
             .apply(&self.dock, &self.robot, &mut self.physics, dt);
         self.physics.step();
-        self.bumper_now_n = self.robot.bumper_contact_force_n(&self.physics, dt) + spring_bumper_n;
+        // The magnet's pull may outweigh the push on the shell: the switch then
+        // rests open, it does not read a negative force.
+        self.bumper_now_n =
+            (self.robot.bumper_contact_force_n(&self.physics, dt) + spring_bumper_n).max(0.0);
         self.bumper_peak_n = self.bumper_peak_n.max(self.bumper_now_n);
         self.substeps += 1;
         let contact = self.springs.circuit();
