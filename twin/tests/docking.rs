@@ -79,6 +79,108 @@ fn a_docked_robot_stays_on_the_pins_when_its_motors_stop() {
 }
 
 #[test]
+fn a_seated_robot_with_its_motors_off_stays_on_the_pins_for_ten_minutes_and_charges() {
+    // Law: static equilibrium in a potential well: at the seat the magnet's pull
+    // on the striker (1.6 N) exceeds the pins' and soft stop's push (≈ 1 N), so
+    // the net force presses the shell into the V-back; any creep outward meets a
+    // net inward force, because the pull falls off more slowly than the springs
+    // unload over their stroke. The pull depends on position alone, so the seat
+    // holds the same at 120 Hz as at 240 Hz. Seated by hand (as a caretaker does)
+    // or driven in off-axis and stopped with a yaw, the robot rests there with
+    // the circuit closed and both pins in their working force band, and feeds.
+    let pins = WorldConfig::default().dock.pins;
+    let band_n = pins.preload_n + pins.stiffness_n_per_m * pins.min_contact_compression_m
+        ..=pins.preload_n + pins.stiffness_n_per_m * pins.travel_m;
+    for (hz, how) in [(240.0f32, "by hand"), (120.0, "by hand"), (240.0, "driven")] {
+        let mut cfg = WorldConfig::default();
+        cfg.physics.physics_hz = hz;
+        let mut w = world(cfg.clone(), 11);
+        if how == "by hand" {
+            if let Err(e) = w.teleport_robot(on_axis(&cfg, 0.0, 0.0)) {
+                panic!("{e}");
+            }
+        } else {
+            if let Err(e) = w.teleport_robot(approach_pose(&cfg, 0.09, 15.0, 0.3)) {
+                panic!("{e}");
+            }
+            drive_straight(&mut w, 0.2, 6.0, 1.0);
+        }
+        if let Err(e) = w.set_soc(0.5) {
+            panic!("{e}");
+        }
+        drive(&mut w, 0.0, 0.0);
+        let start = w.ground_truth();
+        let substeps = (hz * 600.0) as u32;
+        for i in 0..substeps {
+            w.step(1);
+            let t = w.ground_truth();
+            let held = t.circuit_closed && t.pins.iter().all(|p| band_n.contains(&p.force_n));
+            assert!(
+                held,
+                "{how} at {hz} Hz: contact lost after {:.2} s at {:?} yaw {:.1}°: {:?}",
+                (i + 1) as f32 / hz,
+                t.dock_frame_position_m,
+                t.dock_relative_yaw_deg,
+                t.pins
+            );
+        }
+        let end = w.ground_truth();
+        assert_eq!(end.station, StationPhase::Charging, "{how} at {hz} Hz");
+        assert!(
+            end.soc > start.soc + 0.03,
+            "{how} at {hz} Hz: SoC {} → {} in 10 min",
+            start.soc,
+            end.soc
+        );
+    }
+}
+
+#[test]
+fn a_docked_robot_that_reverses_both_motors_leaves_the_dock() {
+    // Law: the magnet's pull falls with the inverse square of the gap, so once
+    // the wheels' reverse traction plus the springs' push exceed the pull at the
+    // seat, the net force outward only grows as the robot backs off: a modest
+    // reverse duty breaks contact within seconds and carries the body out of
+    // the mouth, with nothing left pulling it back.
+    let cfg = WorldConfig::default();
+    let mut w = world(cfg.clone(), 12);
+    if let Err(e) = w.teleport_robot(approach_pose(&cfg, 0.0, 0.0, 0.2)) {
+        panic!("{e}");
+    }
+    let t = drive_straight(&mut w, 0.2, 5.0, 1.0);
+    assert!(t.circuit_closed, "did not dock: {:?}", t.pins);
+    drive(&mut w, 0.0, 0.0);
+    w.step(240);
+    assert!(w.ground_truth().circuit_closed, "lost contact at rest");
+    drive(&mut w, -0.4, -0.4);
+    let mut broke_s = None;
+    for i in 0..240 * 10 {
+        w.step(1);
+        if broke_s.is_none() && !w.ground_truth().circuit_closed {
+            broke_s = Some((i + 1) as f32 / 240.0);
+        }
+    }
+    let Some(broke_s) = broke_s else {
+        panic!("still on the pins after 10 s of reverse");
+    };
+    assert!(broke_s < 3.0, "contact broke only after {broke_s:.2} s");
+    let d = &cfg.dock;
+    let mouth_x_m = d.pocket_length_m
+        + (0.5 * (d.mouth_width_m - d.throat_width_m)) / d.funnel_half_angle_deg.to_radians().tan();
+    let t = w.ground_truth();
+    assert!(
+        t.dock_frame_position_m[0] > mouth_x_m + cfg.robot.chassis_radius_m,
+        "ended at {:?}, mouth at {mouth_x_m:.3} m",
+        t.dock_frame_position_m
+    );
+    assert!(!t.circuit_closed && t.pins.iter().all(|p| !p.touching));
+    eprintln!(
+        "reverse at 40 % duty: contact broke after {broke_s:.2} s; after 10 s the centre is {:.2} m out (mouth at {mouth_x_m:.2} m)",
+        t.dock_frame_position_m[0]
+    );
+}
+
+#[test]
 fn a_gentle_push_centres_an_off_centre_robot_in_the_pocket() {
     // Law: in a V-back the two wall normals pass through a round chassis' centre;
     // their lateral components cancel only on the bisector, so a forward push

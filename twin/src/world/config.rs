@@ -611,7 +611,8 @@ impl Default for MagnetConfig {
     fn default() -> Self {
         Self {
             // Above the default pins' and soft stop's 0.99 N push at the seat,
-            // below what a quarter of reverse duty pulls away with.
+            // well below the wheels' traction: 40 % reverse duty breaks away at
+            // once (twin/tests/docking.rs).
             seated_pull_n: 1.6,
             seated_gap_m: 0.004,
             range_m: 0.04,
