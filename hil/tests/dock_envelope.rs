@@ -78,19 +78,52 @@ fn a_narrower_mouth_gives_a_smaller_capture_area() {
         envelope::output::runs_csv(&measured)
     );
     assert!(fn_ > 0.0, "the narrow dock captures nothing");
-    // Head-on through the centre docks in both.
+    // Head-on through the centre docks in both, and the magnet keeps the
+    // robot there once its motors stop.
     for e in &measured {
         let centre = e
             .results
             .iter()
             .find(|r| r.approach.offset_m == 0.0 && r.approach.yaw_deg == 0.0);
         assert_eq!(
-            centre.map(|r| r.outcome),
-            Some(Outcome::Captured),
+            centre.map(|r| (r.outcome, r.held)),
+            Some((Outcome::Captured, true)),
             "{}",
             e.design.name
         );
     }
+}
+
+#[test]
+fn a_captured_robot_is_held_at_rest_only_where_the_dock_holds_it() {
+    // Law: springs only push: without the magnet nothing holds a robot whose
+    // motors stop, and the pins walk it off the pads; with it, the seat is a
+    // potential well and a captured robot stays for the whole rest hold.
+    let mut d = small_grid(shipped("default.toml"));
+    d.grid.offset_m = Axis {
+        from: 0.0,
+        to: 0.0,
+        count: 1,
+    };
+    d.grid.yaw_deg = Axis {
+        from: 0.0,
+        to: 0.0,
+        count: 1,
+    };
+    let mut bare = d.clone();
+    bare.name = "no-magnet".into();
+    bare.dock.magnet.seated_pull_n = 0.0;
+    let measured = measure(&[&d, &bare], 2);
+    let (with, without) = (&measured[0].results[0], &measured[1].results[0]);
+    assert_eq!(with.outcome, Outcome::Captured);
+    assert!(with.held, "{with:?}");
+    assert!(
+        (with.rest_held_s - d.success.rest_hold_s).abs() < 0.01,
+        "{with:?}"
+    );
+    assert_eq!(without.outcome, Outcome::Captured);
+    assert!(!without.held, "held without a magnet: {without:?}");
+    assert!(without.rest_held_s < d.success.rest_hold_s);
 }
 
 #[test]
@@ -153,8 +186,20 @@ fn the_command_writes_heat_maps_csvs_and_both_fractions() {
         );
     }
     // A header and 2 designs × 2 speeds × 2 offsets.
-    assert_eq!(read("runs.csv").lines().count(), 1 + 8);
+    let runs = read("runs.csv");
+    assert_eq!(runs.lines().count(), 1 + 8);
+    assert!(
+        runs.lines()
+            .next()
+            .is_some_and(|h| h.ends_with(",rest_held_s,held")),
+        "{runs}"
+    );
     let capture = read("capture.csv");
+    assert!(
+        capture
+            .starts_with("design,speed_m_s,cells,captured,capture_fraction,held,held_fraction\n"),
+        "{capture}"
+    );
     for row in [
         "a,all,4,",
         "b,all,4,",

@@ -16,10 +16,11 @@
 //! start_back_m = 0.3          # start this far before the mouth, along the path
 //!
 //! [success]
-//! time_limit_s = 30.0
-//! hold_s = 0.5
-//! pin_force_min_n = 0.105     # default: the force at the minimum contact compression
-//! pin_force_max_n = 0.28      # default: the force at full travel
+//! time_limit_s = 30.0         # the capture must complete within this
+//! hold_s = 0.5                # continuity, driving in, that makes a capture
+//! rest_hold_s = 30.0          # continuity after it, motors off, that makes a hold
+//! pin_force_min_n = 0.348     # default: the force at the minimum contact compression
+//! pin_force_max_n = 0.66      # default: the force at full travel
 //! ```
 //!
 //! What it must not know: how approaches are run or drawn.
@@ -128,12 +129,21 @@ impl Grid {
 /// has bottomed out on its housing, where the load goes into the end stop
 /// and the housing rather than the spring. So by default the band is
 /// `preload + k·c_min ..= preload + k·travel` of the design's own pins.
+///
+/// Two criteria: a capture (continuity for `hold_s` while the driver still
+/// pushes, complete within `time_limit_s`), and a hold (the captured robot's
+/// motors then stop, and continuity lasts `rest_hold_s` more): whether the
+/// dock keeps a resting robot on its pins long enough to feed. An approach
+/// therefore runs for at most `time_limit_s + rest_hold_s`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Success {
-    /// Each approach drives for at most this long, simulated seconds.
+    /// The capture must complete within this, simulated seconds.
     pub time_limit_s: f32,
-    /// Continuity with both pins in band must last this long, seconds.
+    /// Continuity with both pins in band, driving in, that makes a capture, seconds.
     pub hold_s: f32,
+    /// Continuity with both pins in band after the capture, motors off, that
+    /// makes a hold, seconds.
+    pub rest_hold_s: f32,
     /// Lowest spring force of each pin that counts, newtons.
     pub pin_force_min_n: f32,
     /// Highest spring force of each pin that counts, newtons.
@@ -148,6 +158,9 @@ impl Success {
             // to slide along a funnel wall, not to wander.
             time_limit_s: 30.0,
             hold_s: 0.5,
+            // Long enough to see a robot stay that would drift off the pins
+            // in seconds; a real feed lasts an hour.
+            rest_hold_s: 30.0,
             pin_force_min_n: pins.preload_n
                 + pins.stiffness_n_per_m * pins.min_contact_compression_m,
             pin_force_max_n: pins.preload_n + pins.stiffness_n_per_m * pins.travel_m,
@@ -211,6 +224,7 @@ struct RawGrid {
 struct RawSuccess {
     time_limit_s: Option<f32>,
     hold_s: Option<f32>,
+    rest_hold_s: Option<f32>,
     pin_force_min_n: Option<f32>,
     pin_force_max_n: Option<f32>,
 }
@@ -335,6 +349,7 @@ fn resolve_success(
     let s = Success {
         time_limit_s: raw.time_limit_s.unwrap_or(default.time_limit_s),
         hold_s: raw.hold_s.unwrap_or(default.hold_s),
+        rest_hold_s: raw.rest_hold_s.unwrap_or(default.rest_hold_s),
         pin_force_min_n: raw.pin_force_min_n.unwrap_or(default.pin_force_min_n),
         pin_force_max_n: raw.pin_force_max_n.unwrap_or(default.pin_force_max_n),
     };
@@ -359,6 +374,19 @@ fn resolve_success(
                 ),
             )
             .with_hint("the issue's criterion is 0.5 s of continuity"));
+    }
+    if !(s.rest_hold_s.is_finite() && s.rest_hold_s > 0.0 && s.rest_hold_s <= MAX_TIME_LIMIT_S) {
+        return Err(doc
+            .error(
+                &path("success.rest_hold_s"),
+                format!(
+                    "{} s is not above 0 and at most {MAX_TIME_LIMIT_S}",
+                    s.rest_hold_s
+                ),
+            )
+            .with_hint(
+                "how long a captured robot must stay on the pins with its motors off: e.g. 30",
+            ));
     }
     if !(s.pin_force_min_n.is_finite() && s.pin_force_min_n >= 0.0) {
         return Err(doc
@@ -486,8 +514,9 @@ mod tests {
         assert_eq!(d.dock, DockConfig::default());
         assert_eq!(d.grid, Grid::default());
         let pins = PinConfig::default();
-        assert!((d.success.pin_force_min_n - 0.105).abs() < 1e-6);
-        assert!((d.success.pin_force_max_n - 0.28).abs() < 1e-6);
+        assert!((d.success.pin_force_min_n - 0.348).abs() < 1e-6);
+        assert!((d.success.pin_force_max_n - 0.66).abs() < 1e-6);
+        assert_eq!((d.success.hold_s, d.success.rest_hold_s), (0.5, 30.0));
         assert!(
             d.success
                 .in_band(pins.preload_n + pins.stiffness_n_per_m * pins.nominal_compression_m)
@@ -553,6 +582,7 @@ mod tests {
             ("[grid]\nstart_back_m = 1.9\n", "grid"),
             ("[success]\nhold_s = 40\n", "success.hold_s"),
             ("[success]\ntime_limit_s = nan\n", "success.time_limit_s"),
+            ("[success]\nrest_hold_s = 0\n", "success.rest_hold_s"),
             (
                 "[success]\npin_force_max_n = 0.01\n",
                 "success.pin_force_max_n",

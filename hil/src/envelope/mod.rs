@@ -5,7 +5,8 @@
 //! scripted straight driver in at every lateral offset × heading × speed of
 //! its grid ([`run`], in parallel), and counts an approach as captured when
 //! the charging circuit is closed with both pins' spring force in the band
-//! for `hold_s` (0.5 s by default) within the time limit. It writes the
+//! for `hold_s` (0.5 s by default) within the time limit, and as held when
+//! after that, motors off, it stays so for `rest_hold_s` (30 s). It writes the
 //! heat maps, the CSVs and the capture-area fraction ([`output`]). With
 //! `--compare`, a second design runs on the first one's grid and timing,
 //! and the two are drawn side by side with the difference of their
@@ -155,14 +156,32 @@ impl Envelope {
         })
     }
 
+    /// Held cells (captured, then on the pins for the rest hold) and all
+    /// cells, at one speed or (with `None`) over all.
+    pub fn held(&self, speed_index: Option<usize>) -> (usize, usize) {
+        let counted = self
+            .results
+            .iter()
+            .filter(|r| speed_index.is_none_or(|s| r.approach.speed_index == s));
+        counted.fold((0, 0), |(h, n), r| (h + usize::from(r.held), n + 1))
+    }
+
     /// The capture-area fraction, 0..1, at one speed or over all.
     pub fn capture_fraction(&self, speed_index: Option<usize>) -> f64 {
-        let (captured, cells) = self.captured(speed_index);
-        if cells == 0 {
-            0.0
-        } else {
-            captured as f64 / cells as f64
-        }
+        fraction(self.captured(speed_index))
+    }
+
+    /// The held-area fraction, 0..1, at one speed or over all.
+    pub fn held_fraction(&self, speed_index: Option<usize>) -> f64 {
+        fraction(self.held(speed_index))
+    }
+}
+
+fn fraction((count, cells): (usize, usize)) -> f64 {
+    if cells == 0 {
+        0.0
+    } else {
+        count as f64 / cells as f64
     }
 }
 
@@ -179,7 +198,7 @@ pub fn load(path: &Path) -> Result<DockDesign, EnvelopeError> {
 }
 
 /// `other` set up to be compared with `first`: on `first`'s grid, time
-/// limit and hold, keeping its own pin force band (a property of its pins).
+/// limit and holds, keeping its own pin force band (a property of its pins).
 /// Also names what it took from `first`, for a note.
 pub fn on_terms_of(first: &DockDesign, mut other: DockDesign) -> (DockDesign, Vec<&'static str>) {
     let mut taken = Vec::new();
@@ -190,10 +209,12 @@ pub fn on_terms_of(first: &DockDesign, mut other: DockDesign) -> (DockDesign, Ve
     #[allow(clippy::float_cmp)]
     if other.success.time_limit_s != first.success.time_limit_s
         || other.success.hold_s != first.success.hold_s
+        || other.success.rest_hold_s != first.success.rest_hold_s
     {
         other.success.time_limit_s = first.success.time_limit_s;
         other.success.hold_s = first.success.hold_s;
-        taken.push("success.time_limit_s and success.hold_s");
+        other.success.rest_hold_s = first.success.rest_hold_s;
+        taken.push("success.time_limit_s, hold_s and rest_hold_s");
     }
     (other, taken)
 }

@@ -6,8 +6,10 @@
 //! - `compare.svg` (with two designs): every speed's map of both side by side;
 //! - `runs.csv`: one row per approach;
 //! - `capture.csv`: captured cells and the capture-area fraction per design
-//!   and speed (`all` for the whole grid); with two designs, `difference`
-//!   rows hold the second minus the first.
+//!   and speed (`all` for the whole grid), and beside them the held cells
+//!   and held-area fraction (captured, then on the pins for the rest hold
+//!   with the motors off); with two designs, `difference` rows hold the
+//!   second minus the first.
 //!
 //! What it must not know: how approaches are run.
 //!
@@ -57,7 +59,7 @@ fn per_speed_file(e: &Envelope, speed_index: usize) -> String {
 /// The `runs.csv` text.
 pub fn runs_csv(envelopes: &[Envelope]) -> String {
     let mut out = String::from(
-        "design,speed_m_s,offset_m,yaw_deg,outcome,first_contact_s,captured_s,longest_hold_s,peak_pin_force_n,peak_speed_m_s\n",
+        "design,speed_m_s,offset_m,yaw_deg,outcome,first_contact_s,captured_s,longest_hold_s,peak_pin_force_n,peak_speed_m_s,rest_held_s,held\n",
     );
     let opt = |v: Option<f32>| v.map_or(String::new(), |v| format!("{v:.3}"));
     for e in envelopes {
@@ -65,7 +67,7 @@ pub fn runs_csv(envelopes: &[Envelope]) -> String {
             let a = &r.approach;
             let _ = writeln!(
                 out,
-                "{},{},{:.4},{:.2},{},{},{},{:.3},{:.4},{:.3}",
+                "{},{},{:.4},{:.2},{},{},{},{:.3},{:.4},{:.3},{:.3},{}",
                 e.design.name,
                 speed_text(a.speed_m_s),
                 a.offset_m,
@@ -75,7 +77,9 @@ pub fn runs_csv(envelopes: &[Envelope]) -> String {
                 opt(r.captured_s),
                 r.longest_hold_s,
                 r.peak_pin_force_n,
-                r.peak_speed_m_s
+                r.peak_speed_m_s,
+                r.rest_held_s,
+                r.held
             );
         }
     }
@@ -95,15 +99,18 @@ fn speed_rows(e: &Envelope) -> Vec<(String, Option<usize>)> {
 
 /// The `capture.csv` text.
 pub fn capture_csv(envelopes: &[Envelope]) -> String {
-    let mut out = String::from("design,speed_m_s,cells,captured,capture_fraction\n");
+    let mut out =
+        String::from("design,speed_m_s,cells,captured,capture_fraction,held,held_fraction\n");
     for e in envelopes {
         for (label, speed) in speed_rows(e) {
             let (captured, cells) = e.captured(speed);
+            let (held, _) = e.held(speed);
             let _ = writeln!(
                 out,
-                "{},{label},{cells},{captured},{:.4}",
+                "{},{label},{cells},{captured},{:.4},{held},{:.4}",
                 e.design.name,
-                e.capture_fraction(speed)
+                e.capture_fraction(speed),
+                e.held_fraction(speed)
             );
         }
     }
@@ -111,11 +118,15 @@ pub fn capture_csv(envelopes: &[Envelope]) -> String {
         for (label, speed) in speed_rows(first) {
             let (a, cells) = first.captured(speed);
             let (b, _) = other.captured(speed);
+            let (ha, _) = first.held(speed);
+            let (hb, _) = other.held(speed);
             let _ = writeln!(
                 out,
-                "difference,{label},{cells},{},{:.4}",
+                "difference,{label},{cells},{},{:.4},{},{:.4}",
                 b as i64 - a as i64,
-                other.capture_fraction(speed) - first.capture_fraction(speed)
+                other.capture_fraction(speed) - first.capture_fraction(speed),
+                hb as i64 - ha as i64,
+                other.held_fraction(speed) - first.held_fraction(speed)
             );
         }
     }
@@ -135,10 +146,13 @@ pub fn fraction_lines(envelopes: &[Envelope]) -> Vec<String> {
                     s.map(|s| format!("{label} m/s {}", pct(e.capture_fraction(Some(s)))))
                 })
                 .collect();
+            let (held, _) = e.held(None);
             format!(
-                "{}: capture area {} of the grid ({captured} / {cells} approaches); {}",
+                "{}: capture area {} of the grid ({captured} / {cells} approaches; held {:.0} s at rest: {}, {held}); {}",
                 e.design.name,
                 pct(e.capture_fraction(None)),
+                e.design.success.rest_hold_s,
+                pct(e.held_fraction(None)),
                 speeds.join(", ")
             )
         })
@@ -155,11 +169,12 @@ pub fn fraction_lines(envelopes: &[Envelope]) -> Vec<String> {
             .filter_map(|(label, s)| s.map(|s| format!("{label} m/s {}", points(Some(s)))))
             .collect();
         lines.push(format!(
-            "{} − {}: {}; {}",
+            "{} − {}: {}; {}; held {:+.1} points",
             other.design.name,
             first.design.name,
             points(None),
-            speeds.join(", ")
+            speeds.join(", "),
+            100.0 * (other.held_fraction(None) - first.held_fraction(None))
         ));
     }
     lines

@@ -4,7 +4,9 @@
 //! with a seed derived from the design's seed and the point's indices,
 //! puts the robot at rest on the approach, drives it straight with
 //! [`StraightDriver`] and watches the truth after every substep for
-//! continuity with both pins in the force band, held for `hold_s`.
+//! continuity with both pins in the force band, held for `hold_s`. A
+//! captured robot's motors then stop, and the watch goes on for up to
+//! `rest_hold_s`, ending at the first substep out of band.
 //!
 //! What it must not know: how results are drawn or written.
 //!
@@ -16,7 +18,7 @@ use core::ops::ControlFlow;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use emergent_twin::world::scripted::{SUBSTEPS_PER_TICK, StraightDriver, approach_pose};
-use emergent_twin::world::{GroundTruth, World, WorldError};
+use emergent_twin::world::{ActuatorCommand, GroundTruth, World, WorldError};
 use indicatif::ProgressBar;
 
 use super::design::DockDesign;
@@ -94,6 +96,11 @@ pub struct ApproachResult {
     /// Fastest true forward speed: the driver's P controller settles below
     /// its set speed, so this is the speed the approach really had, m/s.
     pub peak_speed_m_s: f32,
+    /// After the capture, motors off: how long continuity with both pins in
+    /// band lasted, up to `rest_hold_s`, seconds (0 without a capture).
+    pub rest_held_s: f32,
+    /// Captured, and then in band for the whole `rest_hold_s`.
+    pub held: bool,
 }
 
 /// Every grid point of `design`, speed-major, then yaw, then offset.
@@ -172,6 +179,21 @@ pub fn run_approach(design: &DockDesign, a: &Approach) -> Result<ApproachResult,
     };
     driver.drive(&mut world, success.time_limit_s, &mut observe)?;
 
+    // The captured robot rests: does the dock keep it on the pins?
+    let mut rest_substeps = 0u32;
+    let rest_hold_substeps = (success.rest_hold_s / substep_s).ceil() as u32;
+    if captured_s.is_some() {
+        world.set_actuators(ActuatorCommand::default())?;
+        while rest_substeps < rest_hold_substeps {
+            world.step(1);
+            let t = world.ground_truth();
+            if !(t.circuit_closed && t.pins.iter().all(|p| success.in_band(p.force_n))) {
+                break;
+            }
+            rest_substeps += 1;
+        }
+    }
+
     let outcome = if captured_s.is_some() {
         Outcome::Captured
     } else if longest_substeps > 0 {
@@ -189,6 +211,8 @@ pub fn run_approach(design: &DockDesign, a: &Approach) -> Result<ApproachResult,
         longest_hold_s: longest_substeps as f32 * substep_s,
         peak_pin_force_n,
         peak_speed_m_s,
+        rest_held_s: rest_substeps as f32 * substep_s,
+        held: captured_s.is_some() && rest_substeps >= rest_hold_substeps,
     })
 }
 
