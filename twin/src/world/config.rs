@@ -1562,7 +1562,8 @@ mod tests {
 
     #[test]
     fn a_magnet_out_of_its_physical_range_names_its_key() {
-        let cases: [(fn(&mut MagnetConfig), &str); 5] = [
+        type Spoil = fn(&mut MagnetConfig);
+        let cases: [(Spoil, &str); 5] = [
             (|m| m.seated_pull_n = -0.1, "dock.magnet.seated_pull_n"),
             (|m| m.seated_pull_n = f32::NAN, "dock.magnet.seated_pull_n"),
             (|m| m.seated_gap_m = 0.0, "dock.magnet.seated_gap_m"),

@@ -315,7 +315,8 @@ impl DockSprings {
 /// range `R` on; zero for a dock without a magnet.
 pub fn magnet_pull_n(cfg: &MagnetConfig, distance_m: f32) -> f32 {
     let (g, r) = (cfg.seated_gap_m, cfg.range_m);
-    if cfg.seated_pull_n <= 0.0 || !(distance_m < r) || g >= r {
+    // NaN distances fall through to no pull as well.
+    if cfg.seated_pull_n <= 0.0 || distance_m.is_nan() || distance_m >= r || g >= r {
         return 0.0;
     }
     let d = distance_m.max(g);
