@@ -131,6 +131,7 @@ fn the_mcap_has_every_channel_with_a_json_schema_and_both_metadata_records() {
         "/station",
         "/events",
         "/frames",
+        "/organism",
     ];
     for t in expected {
         assert!(topics.contains_key(t), "missing {t}");
@@ -200,8 +201,17 @@ fn summary_fields_count_what_the_synthetic_stream_did() {
     assert_eq!(s.field("dock_contacts"), Some(2.0));
     assert_eq!(s.field("charging_s"), Some(5.5));
     assert_eq!(s.field("no_such_field"), None);
+    // Figures of things this stream never shows (no station `full`, no
+    // memory health) are absent, never a made-up number.
+    let absent = [
+        "full_to_leave_s_median",
+        "memory.live_contingencies",
+        "memory.contexts",
+        "memory.place_cells",
+        "memory.place_value_spread",
+    ];
     for f in Summary::FIELDS {
-        assert!(s.field(f).is_some(), "{f}");
+        assert_eq!(s.field(f).is_some(), !absent.contains(&f), "{f}");
     }
     assert_eq!(Summary::read(&dir.join("summary.json")).expect("read"), s);
 }

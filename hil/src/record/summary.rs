@@ -124,8 +124,10 @@ pub struct Summary {
     pub expectations: Vec<ExpectationResult>,
     /// Wall-clock tick durations.
     pub tick_ns: TickNs,
-    /// Whether the storyline shows: hunger, feeding, self-docks.
-    #[serde(flatten)]
+    /// Whether the storyline shows: hunger, feeding, self-docks. Nested,
+    /// not flattened: under serde_json's `arbitrary_precision` (which
+    /// defmt-decoder turns on) a flattened float does not read back.
+    #[serde(default)]
     pub storyline: Storyline,
     /// The organism's memory health as of the end of the run; `None` where
     /// the link cannot tell.
