@@ -227,7 +227,7 @@ impl<'a> Lockstep<'a> {
                     .hypot(truth.dock_frame_position_m[1]),
             },
         });
-        let memory = if self.power.powered && tick % self.scenario.run.tick_hz == 0 {
+        let memory = if self.power.powered && tick.is_multiple_of(self.scenario.run.tick_hz) {
             self.link.memory_health().map(MemoryFigures::from)
         } else {
             None
