@@ -586,7 +586,8 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
             let context = usize::from(life.previous_taxis_context);
             life.taxis.learn(context, td_error, p.taxis_rate);
         }
-        let dominant = drives.dominant().map_or(0, |v| v as u32 + 1);
+        let dominant_drive = drives.dominant();
+        let dominant = dominant_drive.map_or(0, |v| v as u32 + 1);
         // The taxis features: slow readings where a channel has them.
         let mut steer = [ZERO; S];
         for (i, ch) in sensors.iter().enumerate() {
@@ -604,7 +605,7 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
         let noise_factor = if ab.no_trend_stay {
             ONE
         } else {
-            run_and_tumble(&drives, &life.drive_trend, p)
+            run_and_tumble(&drives, dominant_drive, &life.drive_trend, p)
         };
         let noise = if ab.no_noise {
             ZERO
@@ -686,8 +687,13 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
 /// the robot is after, and a sum would let it swamp the need. A drive
 /// stuck high, even a saturated one with no trend at all, makes the robot
 /// tumble until it gets better.
-fn run_and_tumble(drives: &Drives, trend: &[Fx; VARIABLES], p: &OrganismParams) -> Fx {
-    let Some(dominant) = drives.dominant() else {
+fn run_and_tumble(
+    drives: &Drives,
+    dominant: Option<Variable>,
+    trend: &[Fx; VARIABLES],
+    p: &OrganismParams,
+) -> Fx {
+    let Some(dominant) = dominant else {
         return ONE;
     };
     let full = p.trend_full_scale.max(Fx::DELTA);
@@ -856,7 +862,7 @@ pub(crate) mod tests {
         let content = Drives::default();
         let mut trend = [ZERO; VARIABLES];
         assert_eq!(
-            run_and_tumble(&content, &trend, &p),
+            run_and_tumble(&content, content.dominant(), &trend, &p),
             ONE,
             "content: plain noise"
         );
@@ -867,13 +873,16 @@ pub(crate) mod tests {
         feeding.values[Variable::Curiosity.index()] = Fx::lit("0.3");
         trend[0] = full;
         trend[4] = -full * 3;
-        assert_eq!(run_and_tumble(&feeding, &trend, &p), ONE - p.stay_quieting);
+        assert_eq!(
+            run_and_tumble(&feeding, feeding.dominant(), &trend, &p),
+            ONE - p.stay_quieting
+        );
         // Stuck: safety saturated (no trend at all), the dominant drive.
         let mut hurt = Drives::default();
         hurt.values[Variable::Safety.index()] = Fx::lit("0.5");
         let still = [ZERO; VARIABLES];
         assert_eq!(
-            run_and_tumble(&hurt, &still, &p),
+            run_and_tumble(&hurt, hurt.dominant(), &still, &p),
             ONE + p.tumble_gain * Fx::lit("0.5")
         );
     }
