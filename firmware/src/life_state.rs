@@ -164,9 +164,9 @@ struct CoreRecord<const A: usize> {
     previous_context: u16,
     previous_total_drive: Fx,
     previous_drives: [Fx; VARIABLES],
-    drive_trend: [Fx; VARIABLES],
+    relief_trend: [Fx; VARIABLES],
     previous_value: Fx,
-    previous_taxis_context: u8,
+    previous_in_charge: u8,
     effort: (Fx, Fx),
     rng: Rng,
     trace_head: u8,
@@ -251,9 +251,9 @@ pub fn encode_record<'b, const S: usize, const A: usize, const C: usize>(
                 previous_context: life.previous_context,
                 previous_total_drive: life.previous_total_drive,
                 previous_drives: life.previous_drives,
-                drive_trend: life.drive_trend,
+                relief_trend: life.relief_trend,
                 previous_value: life.previous_value,
-                previous_taxis_context: life.previous_taxis_context,
+                previous_in_charge: life.previous_in_charge,
                 effort: life.effort,
                 rng: life.rng,
                 trace_head: head,
@@ -534,7 +534,7 @@ fn apply<const S: usize, const A: usize, const C: usize>(
         life.previous_context = core.previous_context;
         life.previous_total_drive = core.previous_total_drive;
         life.previous_drives = core.previous_drives;
-        life.drive_trend = core.drive_trend;
+        life.relief_trend = core.relief_trend;
         life.previous_value = core.previous_value;
         life.effort = core.effort;
         life.rng = core.rng;
@@ -611,7 +611,7 @@ fn apply<const S: usize, const A: usize, const C: usize>(
     if write {
         let life = organism.life_mut();
         life.taxis = if same_body { taxis } else { Taxis::new() };
-        life.previous_taxis_context = core.previous_taxis_context.min(CONTEXTS as u8 - 1);
+        life.previous_in_charge = core.previous_in_charge.min(CONTEXTS as u8 - 1);
     }
     if w.offset() != header.body_len {
         // Bytes after the last record: not a blob this build wrote.

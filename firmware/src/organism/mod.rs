@@ -9,13 +9,14 @@
 //!    propagated across transitions ([`spatial_memory`]);
 //! 5. act: per actuator, `a = clamp(ρ·a' + (1−ρ)·drift + q·fuzz·√(1−ρ²)·ε +
 //!    contingency bias + spatial bias)`, then range, safety envelope and
-//!    rate limit. `q` is run-and-tumble: each drive keeps a trend (its
-//!    filtered improvement per tick); while the most improving drive
-//!    improves, `q` falls toward `1 − stay_quieting`, so the robot grows
+//!    rate limit. `q` is run-and-tumble: each variable keeps a trend (its
+//!    filtered relief per tick); while the variable in charge (the
+//!    dominant drive, or a need still being fed: `in_charge`) is
+//!    relieved, `q` falls toward `1 − stay_quieting`, so the robot grows
 //!    quiet and its baseline (persistence toward the drift) holds its
-//!    course; while every drive worsens, `q` rises by up to `tumble_gain`.
-//!    It follows the best single drive, never the sum, which a novelty
-//!    spike would swamp.
+//!    course; while it stays unrelieved, `q` rises by up to `tumble_gain`
+//!    times its drive. It follows one variable, never the sum, which a
+//!    novelty spike would swamp.
 //!
 //! Credit is actor-critic: the TD error `δ = r + critic_weight·(V(here) −
 //! V(before))`, with `r` the drive improvement and `V` the place values of
@@ -64,8 +65,9 @@ use taxis::{MirrorPairs, Taxis};
 /// Default contingency capacity.
 pub const DEFAULT_CAPACITY: usize = 1024;
 
-/// Drive trends are kept in drive per tick times this: a charging cell
-/// moves the energy drive about one Q16.16 step per tick.
+/// Relief trends and the mean change are kept times this: a charging cell
+/// moves energy about one Q16.16 step per tick, and a slow mean's steps
+/// are smaller still.
 pub const TREND_SCALE: i32 = 4096;
 
 /// Everything a run configures: the body, its couplings, the numbers, the
@@ -134,6 +136,8 @@ struct Derived<const S: usize> {
     keyed: u32,
     /// The mirrored channel pairs the taxis actor steers by.
     pairs: MirrorPairs,
+    /// Bit v set: variable v is fed from outside, by a level coupling.
+    fed: u8,
 }
 
 impl<const S: usize> Derived<S> {
@@ -154,6 +158,7 @@ impl<const S: usize> Derived<S> {
             trend_gain: ZERO,
             keyed: 0,
             pairs: MirrorPairs::NONE,
+            fed: 0,
         }
     }
 
@@ -191,6 +196,12 @@ impl<const S: usize> Derived<S> {
                 .filter(|(_, c)| p.key_max_rate_hz == 0 || c.rate_hz <= p.key_max_rate_hz)
                 .fold(0, |m, (i, _)| m | 1 << i),
             pairs,
+            fed: config
+                .couplings
+                .iter()
+                .filter(|c| c.mode == Mode::Level)
+                .filter(|c| !(config.ablations.energy_decoupled && c.target == Variable::Energy))
+                .fold(0, |m, c| m | 1 << c.target.index()),
         }
     }
 }
@@ -206,9 +217,11 @@ pub struct Life<const S: usize, const A: usize, const C: usize> {
     pub coupling_state: [Fx; MAX_COUPLINGS],
     /// Per channel: last tick's normalised value.
     pub previous: [Fx; S],
-    /// Per channel: the slow reading that keys place cells.
+    /// Per channel: the slow reading (place cells, taxis, change).
     pub slow: [Fx; S],
-    /// Running mean of the per-tick sensor change.
+    /// Running mean of the per-tick sensor change × [`TREND_SCALE`]: over
+    /// two minutes a step is far below one Q16.16 step, and unscaled the
+    /// mean never left 0 (so boredom never grew).
     pub change_mean: Fx,
     /// Per actuator: last tick's command in counts.
     pub previous_counts: [i16; A],
@@ -220,12 +233,14 @@ pub struct Life<const S: usize, const A: usize, const C: usize> {
     pub previous_total_drive: Fx,
     /// Each drive last tick.
     pub previous_drives: [Fx; VARIABLES],
-    /// Each drive's trend: filtered improvement per tick × [`TREND_SCALE`].
-    pub drive_trend: [Fx; VARIABLES],
+    /// Each variable's trend: its filtered relief per tick (its move the
+    /// way its band needs, [`params::Band::need`]) × [`TREND_SCALE`].
+    pub relief_trend: [Fx; VARIABLES],
     /// Place value of last tick's cell (the critic's last estimate).
     pub previous_value: Fx,
-    /// The taxis actor's context last tick (0: no dominant drive).
-    pub previous_taxis_context: u8,
+    /// The variable in charge last tick, plus one (0: none); also the
+    /// taxis actor's context.
+    pub previous_in_charge: u8,
     /// The learned taxis.
     pub taxis: Taxis<A>,
     /// Energy and fatigue cost of last tick's action.
@@ -255,9 +270,9 @@ impl<const S: usize, const A: usize, const C: usize> Life<S, A, C> {
             previous_context: 0,
             previous_total_drive: ZERO,
             previous_drives: [ZERO; VARIABLES],
-            drive_trend: [ZERO; VARIABLES],
+            relief_trend: [ZERO; VARIABLES],
             previous_value: ZERO,
-            previous_taxis_context: 0,
+            previous_in_charge: 0,
             taxis: Taxis::new(),
             effort: (ZERO, ZERO),
             rng,
@@ -434,22 +449,30 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
                 life.previous[i] = now[i];
                 life.slow[i] = now[i];
             }
-            // Change, like the keys, counts the slower channels only: the
-            // fast ones (current, inertia) flicker even when nothing moves.
+            // The slow reading (place cells and taxis read it) settles
+            // toward the new one. Change is measured on it: white noise
+            // averages out of a slow reading, so a robot pinned against a
+            // wall reads as still and grows bored, where the raw tick-to-tick
+            // jitter of a noisy channel (RF) read as motion. Like the keys,
+            // change counts the slower channels only: the fast ones
+            // (current, inertia) flicker even when nothing moves.
+            let settle = (now[i] - life.slow[i]) * d.place_gain;
+            life.slow[i] += settle;
             if d.keyed & bit != 0 {
-                change_bits += i64::from((now[i] - life.previous[i]).abs().to_bits());
+                change_bits += i64::from(settle.abs().to_bits());
                 keyed += 1;
             }
         }
         let change = Fx::from_bits((change_bits / keyed.max(1)) as i32);
-        life.change_mean += (change - life.change_mean) * d.change_gain;
+        let scaled = change.saturating_mul_int(TREND_SCALE);
+        life.change_mean += (scaled - life.change_mean) * d.change_gain;
 
         // 2. Couplings.
         let mut input = PhysiologyInputs {
             effort_energy: life.effort.0,
             effort_fatigue: life.effort.1,
             change,
-            change_mean: life.change_mean,
+            change_mean: life.change_mean / TREND_SCALE,
             ..PhysiologyInputs::default()
         };
         for (row, c) in cfg.couplings.iter().enumerate() {
@@ -513,6 +536,7 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
             social_decay: p.social_decay,
             arousal_full_change: p.arousal_full_change,
         };
+        let before = life.physiology.values;
         life.physiology.update(&input, &d.physiology, &rates);
         let drives = Drives::of(&life.physiology, &p.bands, ab.flat_drives);
         let total = drives.total();
@@ -522,10 +546,13 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
             ZERO
         };
 
-        // 5. Trends: each drive's filtered improvement per tick.
-        for (v, trend) in life.drive_trend.iter_mut().enumerate() {
-            let step = if life.age > 0 {
-                (life.previous_drives[v] - drives.values[v]).saturating_mul_int(TREND_SCALE)
+        // 5. Trends: each variable's filtered relief per tick, its move the
+        // way its band needs (outside the band, the drive's fall).
+        for (v, trend) in life.relief_trend.iter_mut().enumerate() {
+            let now = life.physiology.values[v];
+            let step = if life.age > 0 && !ab.flat_drives {
+                let moved = (now - before[v]).saturating_mul_int(TREND_SCALE);
+                moved.saturating_mul_int(p.bands[v].need(now))
             } else {
                 ZERO
             };
@@ -538,7 +565,6 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
             if ch.place_bins == 0 {
                 continue;
             }
-            life.slow[i] += (now[i] - life.slow[i]) * d.place_gain;
             let bins = i32::from(ch.place_bins);
             let bin = (life.slow[i] * bins).to_num::<i32>().clamp(0, bins - 1);
             place.add(d.descriptor[i], bin);
@@ -583,11 +609,12 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
                 .credit(&mut life.memory, &d.traces, td_error, p.credit_rate);
         }
         if !ab.no_taxis && life.age > 0 {
-            let context = usize::from(life.previous_taxis_context);
+            let context = usize::from(life.previous_in_charge);
             life.taxis.learn(context, td_error, p.taxis_rate);
         }
-        let dominant_drive = drives.dominant();
-        let dominant = dominant_drive.map_or(0, |v| v as u32 + 1);
+        let in_charge_drive =
+            in_charge(&drives, life.previous_in_charge, &life.relief_trend, d.fed);
+        let in_charge = in_charge_drive.map_or(0, |v| v as u32 + 1);
         // The taxis features: slow readings where a channel has them.
         let mut steer = [ZERO; S];
         for (i, ch) in sensors.iter().enumerate() {
@@ -598,14 +625,14 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
             };
         }
         let features = d.pairs.features(&steer[..n]);
-        let context = keys::mix32(place_key ^ (dominant << 28)) as u16;
+        let context = keys::mix32(place_key ^ (in_charge << 28)) as u16;
 
         // 7. Act.
         let fuzz = drives.fuzz(p.noise_floor, p.noise_ceiling);
         let noise_factor = if ab.no_trend_stay {
             ONE
         } else {
-            run_and_tumble(&drives, dominant_drive, &life.drive_trend, p)
+            run_and_tumble(&drives, in_charge_drive, &life.relief_trend, p)
         };
         let noise = if ab.no_noise {
             ZERO
@@ -627,7 +654,7 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
             if !ab.no_taxis {
                 a += life
                     .taxis
-                    .bias(dominant as usize, &features, i, p.taxis_max);
+                    .bias(in_charge as usize, &features, i, p.taxis_max);
             }
             if let Some((code, score)) = contingency {
                 // Negative credit pushes the action away.
@@ -659,7 +686,7 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
         life.previous_total_drive = total;
         life.previous_drives = drives.values;
         life.previous_value = value;
-        life.previous_taxis_context = dominant as u8;
+        life.previous_in_charge = in_charge as u8;
         if !ab.no_taxis {
             life.taxis.trace(&applied_noise, &features, p.taxis_trace);
         }
@@ -679,26 +706,42 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
     }
 }
 
-/// Run-and-tumble: the noise factor from the dominant drive and its trend.
-/// While the dominant drive improves, the noise falls (`up`, 0..1); while
-/// it stays unrelieved, the noise rises with its size:
-/// `q = 1 − quieting·up + tumble·d_dominant·(1 − up)`. Only the dominant
-/// drive counts: a lesser drive relieved (novelty wearing off) is not what
-/// the robot is after, and a sum would let it swamp the need. A drive
-/// stuck high, even a saturated one with no trend at all, makes the robot
-/// tumble until it gets better.
+/// The variable in charge: the dominant drive, except that a need fed from
+/// outside (a level coupling: energy from the gauge) keeps charge while it
+/// is still being relieved, even back inside its band and whatever else
+/// rises: satiation. A feeding robot stays until the feeding stops helping
+/// (the cell full, the charger tapering), not until hunger first lifts, and
+/// a bump at the pins does not throw it off. Intrinsic recovery (safety
+/// healing) does not hold charge: quiet after a bump would pin a robot on
+/// the wall it hit.
+fn in_charge(drives: &Drives, previous: u8, relief: &[Fx; VARIABLES], fed: u8) -> Option<Variable> {
+    let held = Variable::ALL
+        .into_iter()
+        .find(|v| *v as u8 + 1 == previous)
+        .filter(|v| fed & 1 << v.index() != 0 && relief[v.index()] > ZERO);
+    held.or_else(|| drives.dominant())
+}
+
+/// Run-and-tumble: the noise factor from the drive in charge and its trend.
+/// While its variable is relieved, the noise falls (`up`, 0..1); while it
+/// stays unrelieved, the noise rises with the drive's size:
+/// `q = 1 − quieting·up + tumble·d·(1 − up)`. Only the variable in charge
+/// counts: a lesser drive relieved (novelty wearing off) is not what the
+/// robot is after, and a sum would let it swamp the need. A drive stuck
+/// high, even a saturated one with no trend at all, makes the robot tumble
+/// until it gets better.
 fn run_and_tumble(
     drives: &Drives,
-    dominant: Option<Variable>,
+    in_charge: Option<Variable>,
     trend: &[Fx; VARIABLES],
     p: &OrganismParams,
 ) -> Fx {
-    let Some(dominant) = dominant else {
+    let Some(var) = in_charge else {
         return ONE;
     };
     let full = p.trend_full_scale.max(Fx::DELTA);
-    let up = unit(trend[dominant.index()] / full);
-    let down = unit(drives.get(dominant));
+    let up = unit(trend[var.index()] / full);
+    let down = unit(drives.get(var));
     ONE - p.stay_quieting.clamp(ZERO, ONE) * up + p.tumble_gain.max(ZERO) * down * (ONE - up)
 }
 
@@ -902,7 +945,7 @@ pub(crate) mod tests {
                 f.tick = t;
                 f.counts[0] = 300;
                 // Flat, then climbing.
-                f.counts[1] = 3400 + (t.saturating_sub(150) / 2) as i16;
+                f.counts[1] = 3300 + (t.saturating_sub(150) / 3) as i16;
                 o.tick(&f);
                 if t == 149 {
                     factors[0] = o.last_tick().noise_factor;
@@ -916,6 +959,78 @@ pub(crate) mod tests {
         assert!(hungry > ONE, "unrelieved hunger tumbles: {hungry}");
         assert!(feeding < ONE, "relieved hunger quiets: {feeding}");
         assert_eq!(run(true).0, [ONE; 2]);
+    }
+
+    #[test]
+    fn a_fed_need_keeps_charge_until_the_feeding_stops_helping() {
+        let mut cfg = small_config(9);
+        cfg.params.bands[Variable::Energy.index()] = params::Band::lit("0.3", "1.0");
+        let mut o = Small::new();
+        o.configure(&cfg).unwrap();
+        let mut f = frame(0);
+        f.counts[0] = 300;
+        let (mut sated_and_fed, mut fed_ticks) = (0, 0);
+        for t in 0..2400u32 {
+            f.tick = t;
+            // Climbing for 1600 ticks, then flat: the cell is full.
+            f.counts[1] = 3300 + (t.min(1600) / 2) as i16;
+            o.tick(&f);
+            let trace = o.last_tick();
+            let energy = trace.drives.get(Variable::Energy);
+            if (1000..1600).contains(&t) && energy == ZERO {
+                fed_ticks += 1;
+                sated_and_fed += u32::from(trace.noise_factor < ONE);
+            }
+            if t == 2399 {
+                assert!(trace.noise_factor >= ONE, "fed: {}", trace.noise_factor);
+            }
+        }
+        assert!(fed_ticks > 100, "energy re-entered its band while climbing");
+        assert_eq!(sated_and_fed, fed_ticks, "quiet while feeding helps");
+    }
+
+    #[test]
+    fn only_a_need_fed_from_outside_holds_charge() {
+        let mut drives = Drives::default();
+        drives.values[Variable::Curiosity.index()] = Fx::lit("0.05");
+        let mut relief = [ZERO; VARIABLES];
+        relief[Variable::Energy.index()] = Fx::lit("0.1");
+        let energy = Variable::Energy as u8 + 1;
+        let fed = 1 << Variable::Energy.index();
+        assert_eq!(
+            in_charge(&drives, energy, &relief, fed),
+            Some(Variable::Energy)
+        );
+        assert_eq!(
+            in_charge(&drives, energy, &relief, 0),
+            Some(Variable::Curiosity)
+        );
+        relief[Variable::Energy.index()] = ZERO;
+        assert_eq!(
+            in_charge(&drives, energy, &relief, fed),
+            Some(Variable::Curiosity)
+        );
+    }
+
+    #[test]
+    fn a_robot_whose_world_stops_changing_grows_bored() {
+        let mut o = small(12);
+        let mut f = frame(0);
+        let mut bored_while_moving = ZERO;
+        for t in 0..3000u32 {
+            f.tick = t;
+            // A light sweeping for 2.5 minutes at 20 Hz, then still.
+            if t < 3000 - 600 {
+                f.counts[3] = (2000 + (t % 200) * 10) as i16;
+            }
+            o.tick(&f);
+            if t == 3000 - 601 {
+                bored_while_moving = o.life().physiology.get(Variable::Boredom);
+            }
+        }
+        let bored = o.life().physiology.get(Variable::Boredom);
+        assert!(bored_while_moving < Fx::lit("0.1"), "{bored_while_moving}");
+        assert!(bored > Fx::lit("0.5"), "still for 30 s: {bored}");
     }
 
     #[test]

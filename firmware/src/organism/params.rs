@@ -6,7 +6,7 @@
 //! Every time constant counts organism ticks (time alive).
 
 use super::coupling::VARIABLES;
-use crate::fixed_point::Fx;
+use crate::fixed_point::{Fx, ONE, ZERO};
 use serde::{Deserialize, Serialize};
 
 /// A target band `[lo, hi]`; the drive is the distance outside it.
@@ -24,6 +24,21 @@ impl Band {
         Self {
             lo: Fx::lit(lo),
             hi: Fx::lit(hi),
+        }
+    }
+
+    /// Which way `value` must move to be relieved: +1 up, −1 down, 0 when
+    /// no way is better. Outside the band, back toward it. Inside a band
+    /// that reaches an end of the range (energy's `[lo, 1]`), still away
+    /// from the open edge, so a need being fed is relieved until it is
+    /// full, not only until it re-enters the band.
+    pub fn need(&self, value: Fx) -> i32 {
+        if value < self.lo || (self.hi >= ONE && self.lo > ZERO) {
+            1
+        } else if value > self.hi || (self.lo <= ZERO && self.hi < ONE) {
+            -1
+        } else {
+            0
         }
     }
 }
@@ -114,11 +129,17 @@ impl OrganismParams {
     /// The starting parameters (see the module doc).
     pub const DEFAULT: Self = Self {
         bands: [
-            Band::lit("0.6", "1.0"), // energy: hunger below 60 % of the gauge
+            // Energy: hunger below 45 % of the gauge. At 0.6 the robot was
+            // hungry 97 % of its life: a seating rarely charged past the edge.
+            Band::lit("0.45", "1.0"),
             Band::lit("0.0", "0.6"), // fatigue
             Band::lit("0.7", "1.0"), // safety
             Band::lit("0.1", "0.8"), // arousal
-            Band::lit("0.0", "0.3"), // curiosity
+            // Curiosity: novelty (1 − strength of the contingency just seen)
+            // sits near 1 in a room of many contexts, so at [0, 0.3] its drive
+            // stood at 0.7, above any hunger, and ruled run-and-tumble for
+            // life. Here it is a small standing drive that yields to need.
+            Band::lit("0.0", "0.95"),
             Band::lit("0.0", "0.3"), // boredom
             Band::lit("0.2", "1.0"), // social
         ],
@@ -133,8 +154,10 @@ impl OrganismParams {
             Fx::lit("20"),
         ],
         persistence: Fx::lit("0.97"),
-        // Enough wander that a robot pressed on by its drift still turns.
-        noise_floor: Fx::lit("0.12"),
+        // Enough wander that a robot pressed on by its drift still turns,
+        // and that a sated one crosses the room: at 0.12 it stalled 85 % of
+        // its time off the dock and never found the dock itself (seeds 1–3).
+        noise_floor: Fx::lit("0.3"),
         noise_ceiling: Fx::lit("0.8"),
         safety_recovery: Fx::lit("0.01"),
         fatigue_recovery: Fx::lit("0.002"),
@@ -206,4 +229,24 @@ pub struct Ablations {
     pub no_critic: bool,
     /// No learned taxis: the actor neither steers nor learns.
     pub no_taxis: bool,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_need_points_back_into_its_band_and_on_to_the_closed_end() {
+        let energy = Band::lit("0.45", "1.0");
+        let fatigue = Band::lit("0.0", "0.6");
+        let arousal = Band::lit("0.1", "0.8");
+        let f = Fx::lit;
+        assert_eq!(energy.need(f("0.2")), 1);
+        assert_eq!(energy.need(f("0.7")), 1, "fed on until full");
+        assert_eq!(fatigue.need(f("0.3")), -1);
+        assert_eq!(arousal.need(f("0.05")), 1);
+        assert_eq!(arousal.need(f("0.9")), -1);
+        assert_eq!(arousal.need(f("0.5")), 0, "two-sided: content inside");
+        assert_eq!(Band::lit("0.0", "1.0").need(f("0.5")), 0);
+    }
 }
