@@ -35,7 +35,9 @@ pub const GAUGE_OCV_MV: [i16; 11] = [
 pub const GAUGE_INTERNAL_MILLIOHM: u16 = 100;
 /// Below this the cell is at rest: the logic alone draws about 60 mA, mA.
 pub const GAUGE_REST_MA: i16 = 100;
-/// Current above which the motors hurt, mA.
+/// Current above which the motors hurt, mA. Measured in the twin at the
+/// reference drift and noise: running free, median 136 mA (19 % of ticks
+/// above this); stalled against something, median 190 mA (55 % above).
 pub const PAIN_THRESHOLD_MA: i16 = 170;
 
 /// The reference coupling table for the reference body.

@@ -295,11 +295,12 @@ const SENSOR_SPECS: [SensorSpec; SENSORS] = [
     ),
 ];
 
-/// Where a motor's AR(1) baseline settles with no noise: 35 % of full
+/// Where a motor's AR(1) baseline settles with no noise: 45 % of full
 /// duty, well above the gear motors' breakaway on the floor (at the former
 /// 12 % the robot spent most of its time stalled), so a sated robot wanders
-/// at a visible speed.
-pub const MOTOR_DRIFT: Fx = Fx::lit("0.35");
+/// at a visible speed. At 35 % the noise (floor 0.3) left both wheels below
+/// breakaway in about an eighth of the robot's time (tuning seeds 1–3).
+pub const MOTOR_DRIFT: Fx = Fx::lit("0.45");
 
 /// A drive motor: a full reversal takes 20 ticks (about 1 s at 20 Hz),
 /// which spares the gearbox and the battery the stall-current spike a step
