@@ -707,19 +707,25 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
 }
 
 /// The variable in charge: the dominant drive, except that a need fed from
-/// outside (a level coupling: energy from the gauge) keeps charge while it
-/// is still being relieved, even back inside its band and whatever else
-/// rises: satiation. A feeding robot stays until the feeding stops helping
-/// (the cell full, the charger tapering), not until hunger first lifts, and
-/// a bump at the pins does not throw it off. Intrinsic recovery (safety
-/// healing) does not hold charge: quiet after a bump would pin a robot on
-/// the wall it hit.
-fn in_charge(drives: &Drives, previous: u8, relief: &[Fx; VARIABLES], fed: u8) -> Option<Variable> {
-    let held = Variable::ALL
-        .into_iter()
-        .find(|v| *v as u8 + 1 == previous)
-        .filter(|v| fed & 1 << v.index() != 0 && relief[v.index()] > ZERO);
-    held.or_else(|| drives.dominant())
+/// outside (a level coupling: energy from the gauge) takes charge while it
+/// is being relieved, whatever else rises, and keeps it back inside its
+/// band for as long as the relief lasts: feeding, once begun, goes on until
+/// it stops helping (the cell full, the charger tapering). So the bump of
+/// arriving at the pins and the boredom of sitting still do not throw a
+/// feeding robot off, and it does not leave as soon as hunger first lifts.
+/// Intrinsic recovery (safety healing) never takes charge this way: quiet
+/// after a bump would pin a robot on the wall it hit.
+fn in_charge(
+    drives: &Drives,
+    previous: u8,
+    relief: &[Fx; VARIABLES],
+    fed: u8,
+) -> Option<Variable> {
+    let feeding = Variable::ALL.into_iter().find(|v| {
+        let hungry_or_held = drives.get(*v) > ZERO || *v as u8 + 1 == previous;
+        fed & 1 << v.index() != 0 && relief[v.index()] > ZERO && hungry_or_held
+    });
+    feeding.or_else(|| drives.dominant())
 }
 
 /// Run-and-tumble: the noise factor from the drive in charge and its trend.
@@ -990,7 +996,7 @@ pub(crate) mod tests {
     }
 
     #[test]
-    fn only_a_need_fed_from_outside_holds_charge() {
+    fn only_a_need_fed_from_outside_and_relieved_takes_and_holds_charge() {
         let mut drives = Drives::default();
         drives.values[Variable::Curiosity.index()] = Fx::lit("0.05");
         let mut relief = [ZERO; VARIABLES];
@@ -1005,11 +1011,20 @@ pub(crate) mod tests {
             in_charge(&drives, energy, &relief, 0),
             Some(Variable::Curiosity)
         );
+        // Hungry and fed: feeding takes charge from a louder drive.
+        let safety = Variable::Safety as u8 + 1;
+        drives.values[Variable::Safety.index()] = Fx::lit("0.7");
+        drives.values[Variable::Energy.index()] = Fx::lit("0.1");
+        let took = in_charge(&drives, safety, &relief, fed);
+        assert_eq!(took, Some(Variable::Energy));
+        // Sated and not in charge before: the dominant drive.
+        drives.values[Variable::Energy.index()] = ZERO;
+        let sated = in_charge(&drives, safety, &relief, fed);
+        assert_eq!(sated, Some(Variable::Safety));
+        // No longer relieved: the dominant drive.
         relief[Variable::Energy.index()] = ZERO;
-        assert_eq!(
-            in_charge(&drives, energy, &relief, fed),
-            Some(Variable::Curiosity)
-        );
+        let done = in_charge(&drives, energy, &relief, fed);
+        assert_eq!(done, Some(Variable::Safety));
     }
 
     #[test]
