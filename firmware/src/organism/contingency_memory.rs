@@ -34,7 +34,7 @@ const DECAY_BITS: usize = 20;
 pub struct ContingencyKey {
     /// Quantised action delta code (base-3 digits per actuator).
     pub action: u16,
-    /// Coarse context: place and dominant drive, hashed.
+    /// Coarse context: place and the variable in charge, hashed.
     pub context: u16,
     /// Quantised sensor delta, as an order-independent key.
     pub sensor: u32,

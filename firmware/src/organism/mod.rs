@@ -715,12 +715,7 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
 /// feeding robot off, and it does not leave as soon as hunger first lifts.
 /// Intrinsic recovery (safety healing) never takes charge this way: quiet
 /// after a bump would pin a robot on the wall it hit.
-fn in_charge(
-    drives: &Drives,
-    previous: u8,
-    relief: &[Fx; VARIABLES],
-    fed: u8,
-) -> Option<Variable> {
+fn in_charge(drives: &Drives, previous: u8, relief: &[Fx; VARIABLES], fed: u8) -> Option<Variable> {
     let feeding = Variable::ALL.into_iter().find(|v| {
         let hungry_or_held = drives.get(*v) > ZERO || *v as u8 + 1 == previous;
         fed & 1 << v.index() != 0 && relief[v.index()] > ZERO && hungry_or_held

@@ -6,7 +6,7 @@
 //!   a name), the difference of their slow readings, left minus right.
 //!   Pairs are ordered by descriptor, so a permuted body finds the same
 //!   pairs in the same order.
-//! - Actor: per context (the dominant drive, or none) and actuator, a
+//! - Actor: per context (the variable in charge, or none) and actuator, a
 //!   weight per feature; the bias on actuator `a` is `Σ_k W[c][a][k]·f_k`,
 //!   clamped to `±taxis_max`.
 //! - Learning (REINFORCE with the critic's TD error): an eligibility trace
@@ -26,7 +26,7 @@ use crate::schema::SensorChannel;
 
 /// Mirrored pairs used at most.
 pub const MAX_PAIRS: usize = 4;
-/// Actor contexts: no dominant drive, or one per variable.
+/// Actor contexts: no variable in charge, or one per variable.
 pub const CONTEXTS: usize = VARIABLES + 1;
 /// Bound on each weight.
 pub const WEIGHT_LIMIT: Fx = Fx::lit("4");
