@@ -35,7 +35,7 @@ use serde::{Deserialize, Serialize};
 /// "EMLF", little-endian.
 pub const MAGIC: u32 = u32::from_le_bytes(*b"EMLF");
 /// Format version this build writes and reads.
-pub const VERSION: u16 = 2;
+pub const VERSION: u16 = 3;
 /// Bytes of the fixed header.
 pub const HEADER_LEN: usize = 28;
 /// Largest encoded record; the read window and the writers' scratch.
@@ -163,7 +163,6 @@ struct CoreRecord<const A: usize> {
     previous_action_code: u16,
     previous_context: u16,
     previous_total_drive: Fx,
-    previous_drives: [Fx; VARIABLES],
     relief_trend: [Fx; VARIABLES],
     previous_value: Fx,
     previous_in_charge: u8,
@@ -250,7 +249,6 @@ pub fn encode_record<'b, const S: usize, const A: usize, const C: usize>(
                 previous_action_code: life.previous_action_code,
                 previous_context: life.previous_context,
                 previous_total_drive: life.previous_total_drive,
-                previous_drives: life.previous_drives,
                 relief_trend: life.relief_trend,
                 previous_value: life.previous_value,
                 previous_in_charge: life.previous_in_charge,
@@ -533,7 +531,6 @@ fn apply<const S: usize, const A: usize, const C: usize>(
         life.previous_action_code = core.previous_action_code;
         life.previous_context = core.previous_context;
         life.previous_total_drive = core.previous_total_drive;
-        life.previous_drives = core.previous_drives;
         life.relief_trend = core.relief_trend;
         life.previous_value = core.previous_value;
         life.effort = core.effort;

@@ -231,8 +231,6 @@ pub struct Life<const S: usize, const A: usize, const C: usize> {
     pub previous_context: u16,
     /// Total drive last tick.
     pub previous_total_drive: Fx,
-    /// Each drive last tick.
-    pub previous_drives: [Fx; VARIABLES],
     /// Each variable's trend: its filtered relief per tick (its move the
     /// way its band needs, [`params::Band::need`]) × [`TREND_SCALE`].
     pub relief_trend: [Fx; VARIABLES],
@@ -269,7 +267,6 @@ impl<const S: usize, const A: usize, const C: usize> Life<S, A, C> {
             previous_action_code: 0,
             previous_context: 0,
             previous_total_drive: ZERO,
-            previous_drives: [ZERO; VARIABLES],
             relief_trend: [ZERO; VARIABLES],
             previous_value: ZERO,
             previous_in_charge: 0,
@@ -684,7 +681,6 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
         life.previous_action_code = action_code::encode(code_signs[..na].iter().copied());
         life.previous_context = context;
         life.previous_total_drive = total;
-        life.previous_drives = drives.values;
         life.previous_value = value;
         life.previous_in_charge = in_charge as u8;
         if !ab.no_taxis {
