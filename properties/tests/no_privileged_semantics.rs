@@ -11,14 +11,40 @@
 //! - The core's source names no channel.
 
 use emergent_firmware::frame::SensorFrame;
-use emergent_firmware::organism::Organism;
 use emergent_firmware::organism::coupling::{ChargeSource, Transform};
+use emergent_firmware::organism::{Organism, OrganismConfig};
 use emergent_firmware::schema::ChannelName;
 use emergent_properties::{A, S, any_frames, config, frames, plausible_frame};
 use proptest::prelude::*;
 
 fn permute_index(c: &mut u8, perm: &[usize]) {
     *c = perm[usize::from(*c)] as u8;
+}
+
+type Small = Organism<S, A, 256>;
+
+/// Two organisms, configured from `a` and from `b`.
+fn configured_pair(
+    a: &OrganismConfig<S, A>,
+    b: &OrganismConfig<S, A>,
+) -> Result<(Small, Small), TestCaseError> {
+    let (mut x, mut y) = (Small::new(), Small::new());
+    prop_assert!(x.configure(a).is_ok());
+    prop_assert!(y.configure(b).is_ok());
+    Ok((x, y))
+}
+
+/// A plausible prefix of `base`'s body (so the loop really learns), then
+/// anything.
+fn learning_stream(
+    base: &OrganismConfig<S, A>,
+    plausible: u32,
+    raw: &[[i16; S]],
+) -> Vec<SensorFrame<S>> {
+    (0..plausible)
+        .map(|t| plausible_frame(base, t))
+        .chain(frames(raw))
+        .collect()
 }
 
 proptest! {
@@ -54,15 +80,8 @@ proptest! {
                 }
             }
         }
-        let mut a = Organism::<S, A, 256>::new();
-        let mut b = Organism::<S, A, 256>::new();
-        prop_assert!(a.configure(&base).is_ok());
-        prop_assert!(b.configure(&permuted).is_ok());
-        // A plausible prefix (so the loop really learns) then anything.
-        let stream: Vec<SensorFrame<S>> = (0..plausible)
-            .map(|t| plausible_frame(&base, t))
-            .chain(frames(&raw))
-            .collect();
+        let (mut a, mut b) = configured_pair(&base, &permuted)?;
+        let stream = learning_stream(&base, plausible, &raw);
         for f in &stream {
             let mut g = *f;
             for (old, new) in perm.iter().enumerate() {
@@ -89,14 +108,8 @@ proptest! {
         for (old, ch) in base.schema.actuators.iter().enumerate() {
             permuted.schema.actuators[perm[old]] = ch.clone();
         }
-        let mut a = Organism::<S, A, 256>::new();
-        let mut b = Organism::<S, A, 256>::new();
-        prop_assert!(a.configure(&base).is_ok());
-        prop_assert!(b.configure(&permuted).is_ok());
-        let stream: Vec<SensorFrame<S>> = (0..plausible)
-            .map(|t| plausible_frame(&base, t))
-            .chain(frames(&raw))
-            .collect();
+        let (mut a, mut b) = configured_pair(&base, &permuted)?;
+        let stream = learning_stream(&base, plausible, &raw);
         for f in &stream {
             let x = a.tick(f);
             let y = b.tick(f);
@@ -119,10 +132,7 @@ proptest! {
             ch.name.clear();
         }
         prop_assert_eq!(base.schema.fingerprint(), renamed.schema.fingerprint());
-        let mut a = Organism::<S, A, 256>::new();
-        let mut b = Organism::<S, A, 256>::new();
-        prop_assert!(a.configure(&base).is_ok());
-        prop_assert!(b.configure(&renamed).is_ok());
+        let (mut a, mut b) = configured_pair(&base, &renamed)?;
         for f in frames(&raw) {
             prop_assert_eq!(a.tick(&f), b.tick(&f));
         }
