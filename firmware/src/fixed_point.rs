@@ -43,8 +43,12 @@ pub fn filter_gain(tau_ticks: Fx) -> Fx {
     if tau_ticks <= ZERO {
         return ONE;
     }
-    // e^(−x) = 1 / e^x keeps CORDIC's exp inside its convergent range for x ≥ 0.
-    let x = (ONE / tau_ticks).min(Fx::from_num(8));
+    // e^(−x) = 1 / e^x keeps CORDIC's exp inside its convergent range for
+    // x ≥ 0; a τ under 1/8 tick (1/τ past Q16.16's range for the smallest)
+    // is a gain of 1 all the same.
+    let x = ONE
+        .checked_div(tau_ticks)
+        .map_or(Fx::from_num(8), |x| x.min(Fx::from_num(8)));
     unit(ONE - ONE / cordic::exp(x))
 }
 
@@ -86,6 +90,8 @@ mod tests {
             assert!(close(k, 1.0 - (-1.0 / tau).exp(), 2e-3), "tau {tau}: {k}");
         }
         assert_eq!(filter_gain(ZERO), ONE);
+        // Found by fuzzing the configuration: 1/τ overflowed Q16.16.
+        assert!(close(filter_gain(Fx::DELTA), 1.0 - (-8.0f64).exp(), 2e-3));
     }
 
     #[test]

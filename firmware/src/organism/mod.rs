@@ -117,6 +117,8 @@ pub enum ConfigError {
     Schema(SchemaError),
     /// A coupling is inconsistent with the body.
     Coupling(CouplingError),
+    /// A parameter is outside its range.
+    Params(params::ParamError),
 }
 
 /// Numbers derived from the configuration once, so the tick needs no
@@ -353,6 +355,7 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
     /// Takes a configuration and starts a newborn life in place.
     pub fn configure(&mut self, config: &OrganismConfig<S, A>) -> Result<(), ConfigError> {
         config.schema.validate().map_err(ConfigError::Schema)?;
+        config.params.validate().map_err(ConfigError::Params)?;
         for (row, c) in config.couplings.iter().enumerate() {
             c.validate(row, config.schema.sensors.len())
                 .map_err(ConfigError::Coupling)?;
@@ -600,7 +603,10 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
             (value - life.previous_value) * p.critic_weight
         };
         let full = p.credit_full_scale.max(Fx::DELTA);
-        let td_error = (improvement.saturating_add(critic) / full).clamp(-ONE, ONE);
+        let td_error = improvement
+            .saturating_add(critic)
+            .saturating_div(full)
+            .clamp(-ONE, ONE);
         if !frozen && life.age > 0 {
             life.traces
                 .credit(&mut life.memory, &d.traces, td_error, p.credit_rate);
@@ -737,7 +743,7 @@ fn run_and_tumble(
         return ONE;
     };
     let full = p.trend_full_scale.max(Fx::DELTA);
-    let up = unit(trend[var.index()] / full);
+    let up = unit(trend[var.index()].saturating_div(full));
     let down = unit(drives.get(var));
     ONE - p.stay_quieting.clamp(ZERO, ONE) * up + p.tumble_gain.max(ZERO) * down * (ONE - up)
 }

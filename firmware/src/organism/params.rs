@@ -199,6 +199,118 @@ impl OrganismParams {
     };
 }
 
+/// A scalar parameter: its name, the range configuration accepts, and its
+/// place in [`OrganismParams`]. The ranges keep the tick's fixed-point
+/// arithmetic in range: a host (or a damaged configuration) that sends a
+/// value outside is refused, never run.
+#[derive(Clone, Copy)]
+pub struct ParamSpec {
+    /// Its field name, as `[organism.params]` spells it.
+    pub key: &'static str,
+    /// Smallest accepted value.
+    pub min: Fx,
+    /// Largest accepted value.
+    pub max: Fx,
+    /// The field itself.
+    pub field: fn(&mut OrganismParams) -> &mut Fx,
+}
+
+/// The range of a share, a rate or a probability.
+pub const FRACTION: (Fx, Fx) = (Fx::ZERO, Fx::ONE);
+/// The range of a time constant in ticks.
+pub const TAU: (Fx, Fx) = (Fx::lit("1"), Fx::lit("32767"));
+/// The range of a full scale that divides: never 0.
+const SCALE: (Fx, Fx) = (Fx::lit("0.0001"), Fx::ONE);
+
+macro_rules! specs {
+    ($( $field:ident : $range:expr ),* $(,)?) => {
+        [$( ParamSpec {
+            key: stringify!($field),
+            min: $range.0,
+            max: $range.1,
+            field: |p: &mut OrganismParams| &mut p.$field,
+        } ),*]
+    };
+}
+
+/// Every scalar parameter, with its range.
+pub const PARAMS: [ParamSpec; 32] = specs![
+    persistence: FRACTION,
+    noise_floor: FRACTION,
+    noise_ceiling: FRACTION,
+    safety_recovery: FRACTION,
+    fatigue_recovery: FRACTION,
+    boredom_rate: FRACTION,
+    boredom_relief: FRACTION,
+    change_mean_tau_ticks: TAU,
+    arousal_tau_ticks: TAU,
+    arousal_full_change: SCALE,
+    curiosity_tau_ticks: TAU,
+    social_decay: FRACTION,
+    delta_deadband: FRACTION,
+    learn: FRACTION,
+    decay: FRACTION,
+    credit_rate: FRACTION,
+    credit_full_scale: SCALE,
+    trace_lambda: FRACTION,
+    contingency_bias: FRACTION,
+    place_tau_ticks: TAU,
+    td_alpha: FRACTION,
+    td_gamma: FRACTION,
+    spatial_bias: FRACTION,
+    action_deadband: FRACTION,
+    trend_tau_ticks: TAU,
+    trend_full_scale: (Fx::lit("0.0001"), Fx::lit("100")),
+    stay_quieting: FRACTION,
+    tumble_gain: (Fx::ZERO, Fx::lit("4")),
+    critic_weight: (Fx::ZERO, Fx::lit("100")),
+    taxis_rate: FRACTION,
+    taxis_trace: FRACTION,
+    taxis_max: FRACTION,
+];
+
+/// Why parameters were refused.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ParamError {
+    /// A scalar outside its [`PARAMS`] range.
+    OutOfRange {
+        /// The parameter.
+        key: &'static str,
+    },
+    /// A band reversed or outside 0..=1 (the variable's index).
+    Band(u8),
+    /// A level time constant outside [`TAU`] (the variable's index).
+    LevelTau(u8),
+    /// The noise floor above its ceiling.
+    NoiseFloorAboveCeiling,
+}
+
+impl OrganismParams {
+    /// Checks every parameter against its range.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let mut p = self.clone();
+        for spec in &PARAMS {
+            if !(spec.min..=spec.max).contains((spec.field)(&mut p)) {
+                return Err(ParamError::OutOfRange { key: spec.key });
+            }
+        }
+        for (i, b) in self.bands.iter().enumerate() {
+            if !(Fx::ZERO <= b.lo && b.lo <= b.hi && b.hi <= Fx::ONE) {
+                return Err(ParamError::Band(i as u8));
+            }
+        }
+        for (i, tau) in self.level_tau_ticks.iter().enumerate() {
+            if !(TAU.0..=TAU.1).contains(tau) {
+                return Err(ParamError::LevelTau(i as u8));
+            }
+        }
+        if self.noise_floor > self.noise_ceiling {
+            return Err(ParamError::NoiseFloorAboveCeiling);
+        }
+        Ok(())
+    }
+}
+
 impl Default for OrganismParams {
     fn default() -> Self {
         Self::DEFAULT
@@ -248,5 +360,38 @@ mod tests {
         assert_eq!(arousal.need(f("0.9")), -1);
         assert_eq!(arousal.need(f("0.5")), 0, "two-sided: content inside");
         assert_eq!(Band::lit("0.0", "1.0").need(f("0.5")), 0);
+    }
+
+    #[test]
+    fn each_spec_names_its_own_field() {
+        for (i, spec) in PARAMS.iter().enumerate() {
+            let mut p = OrganismParams::DEFAULT;
+            let mut reads = PARAMS.map(|s| *(s.field)(&mut p));
+            let written = if reads[i] == spec.min {
+                spec.max
+            } else {
+                spec.min
+            };
+            *(spec.field)(&mut p) = written;
+            reads[i] = written;
+            assert_eq!(PARAMS.map(|s| *(s.field)(&mut p)), reads, "{}", spec.key);
+            assert_ne!(p, OrganismParams::DEFAULT, "{} changed nothing", spec.key);
+        }
+    }
+
+    #[test]
+    fn the_defaults_are_valid_and_each_range_is_enforced() {
+        assert_eq!(OrganismParams::DEFAULT.validate(), Ok(()));
+        for spec in &PARAMS {
+            let mut p = OrganismParams::DEFAULT;
+            *(spec.field)(&mut p) = spec.max + Fx::DELTA;
+            assert_eq!(p.validate(), Err(ParamError::OutOfRange { key: spec.key }));
+        }
+        let mut p = OrganismParams::DEFAULT;
+        p.bands[2] = Band::lit("0.8", "0.2");
+        assert_eq!(p.validate(), Err(ParamError::Band(2)));
+        let mut p = OrganismParams::DEFAULT;
+        p.level_tau_ticks[1] = Fx::ZERO;
+        assert_eq!(p.validate(), Err(ParamError::LevelTau(1)));
     }
 }

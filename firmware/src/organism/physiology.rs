@@ -127,7 +127,7 @@ impl Physiology {
                 Safety => rates.safety_recovery * (ONE - x),
                 Arousal => {
                     let full = rates.arousal_full_change.max(Fx::DELTA);
-                    let felt = unit(input.change / full);
+                    let felt = unit(input.change.saturating_div(full));
                     gains.arousal * (felt - x)
                 }
                 Curiosity => gains.curiosity * (input.novelty - x),

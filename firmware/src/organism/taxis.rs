@@ -130,6 +130,8 @@ impl<const A: usize> Taxis<A> {
             .iter()
             .zip(f)
             .fold(ZERO, |s, (w, x)| s.saturating_add(w.saturating_mul(*x)));
+        // A negative largest bias (hostile configuration) is none at all.
+        let max = max.max(ZERO);
         sum.clamp(-max, max)
     }
 
@@ -175,6 +177,16 @@ mod tests {
             mount_deg,
             place_bins: 4,
         }
+    }
+
+    #[test]
+    fn a_negative_largest_bias_is_none_rather_than_a_panic() {
+        // Found by fuzzing the configuration: clamp(-max, max) panicked.
+        let mut t = Taxis::<2>::new();
+        t.weights[0][0] = [ONE; MAX_PAIRS];
+        let f = [ONE; MAX_PAIRS];
+        assert_eq!(t.bias(0, &f, 0, -ONE), ZERO);
+        assert_eq!(t.bias(0, &f, 0, Fx::lit("0.5")), Fx::lit("0.5"));
     }
 
     #[test]

@@ -16,7 +16,7 @@
 //! the body has.
 
 use emergent_firmware::fixed_point::Fx;
-use emergent_firmware::organism::params::{Ablations, Band, OrganismParams};
+use emergent_firmware::organism::params::{Ablations, Band, FRACTION, OrganismParams, PARAMS, TAU};
 use serde::Deserialize;
 use toml::Spanned;
 use toml::de::{DeValue, ValueDeserializer};
@@ -87,65 +87,6 @@ struct RawAblations {
     randomised_channels: Vec<String>,
 }
 
-type Setter = fn(&mut OrganismParams, Fx);
-
-/// A scalar parameter: its key, its allowed range and where it goes.
-struct Param {
-    key: &'static str,
-    min: f64,
-    max: f64,
-    set: Setter,
-}
-
-const FRACTION: (f64, f64) = (0.0, 1.0);
-const TAU: (f64, f64) = (1.0, 32_767.0);
-
-macro_rules! params {
-    ($( $field:ident : $range:expr ),* $(,)?) => {
-        [$( Param {
-            key: stringify!($field),
-            min: $range.0,
-            max: $range.1,
-            set: |p: &mut OrganismParams, v: Fx| p.$field = v,
-        } ),*]
-    };
-}
-
-const PARAMS: [Param; 32] = params![
-    persistence: FRACTION,
-    noise_floor: FRACTION,
-    noise_ceiling: FRACTION,
-    safety_recovery: FRACTION,
-    fatigue_recovery: FRACTION,
-    boredom_rate: FRACTION,
-    boredom_relief: FRACTION,
-    change_mean_tau_ticks: TAU,
-    arousal_tau_ticks: TAU,
-    arousal_full_change: (0.0001, 1.0),
-    curiosity_tau_ticks: TAU,
-    social_decay: FRACTION,
-    delta_deadband: FRACTION,
-    learn: FRACTION,
-    decay: FRACTION,
-    credit_rate: FRACTION,
-    credit_full_scale: (0.0001, 1.0),
-    trace_lambda: FRACTION,
-    contingency_bias: FRACTION,
-    place_tau_ticks: TAU,
-    td_alpha: FRACTION,
-    td_gamma: FRACTION,
-    spatial_bias: FRACTION,
-    action_deadband: FRACTION,
-    trend_tau_ticks: TAU,
-    trend_full_scale: (0.0001, 100.0),
-    stay_quieting: FRACTION,
-    tumble_gain: (0.0, 4.0),
-    critic_weight: (0.0, 100.0),
-    taxis_rate: FRACTION,
-    taxis_trace: FRACTION,
-    taxis_max: FRACTION,
-];
-
 /// Keys `[organism.params]` accepts, for messages.
 pub fn param_keys() -> Vec<&'static str> {
     let mut keys: Vec<&'static str> = PARAMS.iter().map(|p| p.key).collect();
@@ -170,14 +111,14 @@ fn in_range(
     doc: &Document<'_>,
     path: &[Seg<'_>],
     n: f64,
-    (min, max): (f64, f64),
+    (min, max): (Fx, Fx),
 ) -> Result<Fx, ScenarioError> {
-    if !(min..=max).contains(&n) {
-        return Err(doc
-            .error(path, format!("{n} is outside {min}..={max}"))
-            .with_hint(format!("use a value between {min} and {max}")));
-    }
-    Fx::checked_from_num(n).ok_or_else(|| doc.error(path, format!("{n} does not fit Q16.16")))
+    Fx::checked_from_num(n)
+        .filter(|v| (min..=max).contains(v))
+        .ok_or_else(|| {
+            doc.error(path, format!("{n} is outside {min}..={max}"))
+                .with_hint(format!("use a value between {min} and {max}"))
+        })
 }
 
 fn variable_index(
@@ -280,7 +221,7 @@ fn params(doc: &Document<'_>) -> Result<OrganismParams, ScenarioError> {
                         .with_hint("parameter names are the fields of OrganismParams"));
                 };
                 let n = number(doc, &path, v)?;
-                (param.set)(&mut p, in_range(doc, &path, n, (param.min, param.max))?);
+                *(param.field)(&mut p) = in_range(doc, &path, n, (param.min, param.max))?;
             }
         }
     }
@@ -365,22 +306,10 @@ mod tests {
     use super::*;
 
     #[test]
-    fn every_scalar_parameter_key_is_a_distinct_field() {
+    fn every_parameter_key_is_distinct() {
         let mut keys = param_keys();
         keys.sort_unstable();
         keys.dedup();
         assert_eq!(keys.len(), PARAMS.len() + 3);
-        // Each setter writes the field its key names: set 0.5 and compare.
-        for q in &PARAMS {
-            let mut p = OrganismParams::DEFAULT;
-            let v = Fx::from_num(q.max.min(0.5).max(q.min));
-            (q.set)(&mut p, v);
-            assert_ne!(
-                p,
-                OrganismParams::DEFAULT,
-                "{} did not change anything",
-                q.key
-            );
-        }
     }
 }
