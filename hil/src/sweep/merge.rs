@@ -160,11 +160,13 @@ pub struct Group {
     pub survival_by_hour: Vec<f64>,
 }
 
-/// The learning figures compared seed by seed: for each condition and
-/// figure, the interval of the per-seed difference `full − condition`. An
-/// interval that excludes 0 says the full organism learns more than the
-/// condition, on the same seeds, beyond chance.
-pub const PAIRED: [(&str, &str); 2] = [
+/// The figures compared seed by seed: for each condition and figure, the
+/// interval of the per-seed difference `full − condition`. An interval
+/// that excludes 0 says the full organism differs from the condition, on
+/// the same seeds, beyond chance: in the first two, that it learns more
+/// over its life; in the last two, that it docks itself more often and
+/// needs fewer rescues (the lures matter, a mechanism helps).
+pub const PAIRED: [(&str, &str); 4] = [
     (
         "self_dock_rate_gain_per_h",
         "self-dock rate gain (2nd − 1st half), full − condition",
@@ -173,6 +175,11 @@ pub const PAIRED: [(&str, &str); 2] = [
         "rescue_rate_drop_per_day",
         "rescue rate drop (1st − last quarter), full − condition",
     ),
+    (
+        "self_docks_per_alive_h",
+        "self-docks / alive-hour, full − condition",
+    ),
+    ("rescues_per_day", "rescues / day, full − condition"),
 ];
 
 /// One condition's paired comparison with `full` (same axis values).
@@ -202,14 +209,20 @@ pub struct Table {
 }
 
 /// The per-seed learning figures of `rows`: seed → (figure → value).
-fn by_seed(rows: &[&Row]) -> BTreeMap<u64, [f64; 2]> {
+fn by_seed(rows: &[&Row]) -> BTreeMap<u64, [f64; PAIRED.len()]> {
     rows.iter()
         .filter_map(|r| r.summary())
         .map(|s| {
             let l = &s.storyline;
+            let days = (s.sim_s / DAY_S).max(f64::MIN_POSITIVE);
             (
                 s.seed,
-                [l.self_dock_rate_gain_per_h, l.rescue_rate_drop_per_day],
+                [
+                    l.self_dock_rate_gain_per_h,
+                    l.rescue_rate_drop_per_day,
+                    l.self_docks_per_alive_h,
+                    f64::from(s.rescues) / days,
+                ],
             )
         })
         .collect()
@@ -785,6 +798,61 @@ mod tests {
         let p = Estimate::proportion(0, 5).expect("n > 0");
         assert_eq!((p.mean, p.low), (0.0, 0.0));
         assert!(p.high > 0.3 && p.high < 0.6, "{p:?}");
+    }
+
+    /// A finished row of `condition` and `seed` with the given figures.
+    fn row(condition: &str, seed: u64, self_docks_per_h: f64, rescues: u32) -> Row {
+        let mut summary = crate::record::SummaryBuilder::new("s", seed, 20, (3.0, 3.0)).finish(
+            1.0,
+            0,
+            0,
+            Vec::new(),
+        );
+        summary.sim_s = DAY_S / 2.0;
+        summary.rescues = rescues;
+        summary.storyline.self_docks_per_alive_h = self_docks_per_h;
+        summary.storyline.self_dock_rate_gain_per_h = 0.1 * seed as f64;
+        Row {
+            index: 0,
+            id: format!("{condition},seed={seed}"),
+            condition: condition.to_owned(),
+            axes: Vec::new(),
+            seed,
+            scenario: String::new(),
+            outcome: Outcome::Finished {
+                summary: Box::new(summary),
+                probe: None,
+            },
+        }
+    }
+
+    #[test]
+    fn paired_figures_are_intervals_of_per_seed_differences() {
+        let rows = [
+            row("full", 1, 0.5, 2),
+            row("full", 2, 0.3, 4),
+            row("full", 3, 0.4, 3),
+            row("masked", 1, 0.1, 5),
+            row("masked", 2, 0.2, 6),
+            row("masked", 3, 0.0, 8),
+            // A seed the full organism lacks is left out of the pairs.
+            row("masked", 4, 9.0, 90),
+        ];
+        let key = |c: &str| (c.to_owned(), Vec::new());
+        let mut members: BTreeMap<GroupKey, Vec<&Row>> = BTreeMap::new();
+        for r in &rows {
+            members.entry(key(&r.condition)).or_default().push(r);
+        }
+        let paired = paired(&[key("full"), key("masked")], &members);
+        assert_eq!(paired.len(), 1);
+        let d = &paired[0].differences;
+        let close = |e: &Estimate, mean: f64| (e.mean - mean).abs() < 1e-9;
+        // Per seed: 0.4, 0.1, 0.4 self-docks an hour; −6, −4, −10 rescues a day.
+        assert!(close(&d["self_docks_per_alive_h"], 0.3), "{d:?}");
+        assert!(close(&d["rescues_per_day"], -20.0 / 3.0), "{d:?}");
+        assert!(close(&d["self_dock_rate_gain_per_h"], 0.0), "{d:?}");
+        let e = &d["self_docks_per_alive_h"];
+        assert!(e.low < 0.3 && e.high > 0.3, "{e:?}");
     }
 
     #[test]
