@@ -46,12 +46,7 @@ fn main() -> std::io::Result<()> {
         },
         HostMessage::StatisticsGet,
     ];
-    let mut out = Vec::new();
-    for m in &host {
-        let mut buf = [0u8; MAX_FRAME_LEN];
-        let len = wire::encode_host_message(m, &mut buf).expect("encodes");
-        out.push(buf[..len].to_vec());
-    }
+    let out = encoded(&host, wire::encode_host_message);
     write_frames(&corpus.join("host_frame"), &out)?;
 
     let mut organism = Box::new(Organism::<S, A, DEFAULT_CAPACITY>::new());
@@ -93,12 +88,7 @@ fn main() -> std::io::Result<()> {
             frame: heapless::Vec::from_slice(&[1, 2, 3, 4]).expect("fits"),
         },
     ];
-    let mut out = Vec::new();
-    for m in &board {
-        let mut buf = [0u8; MAX_FRAME_LEN];
-        let len = wire::encode_board_message(m, &mut buf).expect("encodes");
-        out.push(buf[..len].to_vec());
-    }
+    let out = encoded(&board, wire::encode_board_message);
     write_frames(&corpus.join("board_frame"), &out)?;
 
     let mut configs = vec![config_bytes.clone()];
@@ -138,6 +128,21 @@ fn main() -> std::io::Result<()> {
     slots.push([&[0u8][..], &blob, &blob].concat());
     write_all(&corpus.join("snapshot_slots"), "slots", &slots)?;
     Ok(())
+}
+
+/// Each message as a frame.
+fn encoded<M>(
+    messages: &[M],
+    encode: fn(&M, &mut [u8]) -> Result<usize, wire::WireError>,
+) -> Vec<Vec<u8>> {
+    let mut buf = [0u8; MAX_FRAME_LEN];
+    messages
+        .iter()
+        .map(|m| {
+            let len = encode(m, &mut buf).expect("encodes");
+            buf[..len].to_vec()
+        })
+        .collect()
 }
 
 /// Each frame as it is (mode 0), and its payload bare for the harness to

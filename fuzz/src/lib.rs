@@ -26,8 +26,8 @@ use emergent_firmware::life_state::{self, HEADER_LEN, Header};
 use emergent_firmware::organism::{DEFAULT_CAPACITY, Organism, OrganismConfig};
 use emergent_firmware::snapshot::{PAGE, SnapshotLayout, restore_latest};
 use emergent_firmware::wire::{
-    self, BoardMessage, HostMessage, MAX_CONFIG_LEN, MAX_FRAME_LEN, decode_board_message,
-    decode_config, decode_host_message, encode_board_message, encode_config, encode_host_message,
+    self, MAX_CONFIG_LEN, MAX_FRAME_LEN, WireError, decode_board_message, decode_config,
+    decode_host_message, encode_board_message, encode_config, encode_host_message,
 };
 
 /// The reference body's sizes: what the board images and the rig build.
@@ -37,23 +37,27 @@ type Reference = Organism<S, A, DEFAULT_CAPACITY>;
 
 /// A host-to-board frame, as the board reads it off the line.
 pub fn host_frame(data: &[u8]) {
-    let mut frame = framed(data);
-    if let Ok(message) = decode_host_message::<S>(&mut frame) {
-        let mut out = [0u8; MAX_FRAME_LEN];
-        let n = encode_host_message(&message, &mut out).expect("an accepted message re-encodes");
-        let again: HostMessage<S> = decode_host_message(&mut out[..n]).expect("and decodes");
-        assert_eq!(again, message, "a host message survives the round trip");
-    }
+    round_trip(data, decode_host_message::<S>, encode_host_message::<S>);
 }
 
 /// A board-to-host frame, as the host reads it off the line.
 pub fn board_frame(data: &[u8]) {
+    round_trip(data, decode_board_message::<A>, encode_board_message::<A>);
+}
+
+/// Decodes `data` as a frame; a message that decodes must re-encode and
+/// decode to itself.
+fn round_trip<M: PartialEq + core::fmt::Debug>(
+    data: &[u8],
+    decode: fn(&mut [u8]) -> Result<M, WireError>,
+    encode: fn(&M, &mut [u8]) -> Result<usize, WireError>,
+) {
     let mut frame = framed(data);
-    if let Ok(message) = decode_board_message::<A>(&mut frame) {
+    if let Ok(message) = decode(&mut frame) {
         let mut out = [0u8; MAX_FRAME_LEN];
-        let n = encode_board_message(&message, &mut out).expect("an accepted message re-encodes");
-        let again: BoardMessage<A> = decode_board_message(&mut out[..n]).expect("and decodes");
-        assert_eq!(again, message, "a board message survives the round trip");
+        let n = encode(&message, &mut out).expect("an accepted message re-encodes");
+        let again = decode(&mut out[..n]).expect("and decodes");
+        assert_eq!(again, message, "a message survives the round trip");
     }
 }
 
