@@ -41,7 +41,7 @@ fn docked() -> World {
     let start = emergent_twin::world::PlanarPose::new(
         d.x_m + 0.5 * yaw.cos(),
         d.y_m + 0.5 * yaw.sin(),
-        d.yaw_deg + 180.0,
+        emergent_twin::world::dock_outline::docked_pose(&d).yaw_deg,
     );
     if let Err(e) = w.teleport_robot(start) {
         panic!("{e}");

@@ -3,6 +3,7 @@
 mod common;
 
 use common::{SUBSTEPS_PER_TICK, approach_pose, drive, drive_straight, world};
+use emergent_twin::world::dock_outline::docked_pose;
 use emergent_twin::world::{PlanarPose, StationPhase, WorldConfig};
 
 /// Pose of a robot facing straight into the dock with its centre at `x_m` along
@@ -13,7 +14,7 @@ fn on_axis(cfg: &WorldConfig, x_m: f32, y_m: f32) -> PlanarPose {
     PlanarPose::new(
         d.x_m + x_m * yaw.cos() - y_m * yaw.sin(),
         d.y_m + x_m * yaw.sin() + y_m * yaw.cos(),
-        d.yaw_deg + 180.0,
+        docked_pose(d).yaw_deg,
     )
 }
 
@@ -164,9 +165,7 @@ fn a_docked_robot_that_reverses_both_motors_leaves_the_dock() {
         panic!("still on the pins after 10 s of reverse");
     };
     assert!(broke_s < 3.0, "contact broke only after {broke_s:.2} s");
-    let d = &cfg.dock;
-    let mouth_x_m = d.pocket_length_m
-        + (0.5 * (d.mouth_width_m - d.throat_width_m)) / d.funnel_half_angle_deg.to_radians().tan();
+    let mouth_x_m = cfg.dock_outline().mouth_x_m;
     let t = w.ground_truth();
     assert!(
         t.dock_frame_position_m[0] > mouth_x_m + cfg.robot.chassis_radius_m,

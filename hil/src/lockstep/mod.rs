@@ -37,7 +37,8 @@ mod run;
 use std::time::Instant;
 
 use emergent_firmware::schema::BodySchema;
-use emergent_twin::world::{ActuatorCommand, GroundTruth, PlanarPose, StationPhase, World};
+use emergent_twin::world::dock_outline::docked_pose;
+use emergent_twin::world::{ActuatorCommand, GroundTruth, StationPhase, World};
 
 use crate::body_adapter::{ACTUATORS, BodyAdapter, SENSORS};
 use crate::error::RigError;
@@ -345,7 +346,8 @@ impl<'a> Lockstep<'a> {
         };
         let how = match self.scenario.rescue {
             RescuePolicy::Caretaker { after_s } if dark_s >= after_s => {
-                self.world.teleport_robot(docked_pose(&self.world))?;
+                self.world
+                    .teleport_robot(docked_pose(&self.world.config().dock.pose))?;
                 "caretaker put the robot on the dock"
             }
             RescuePolicy::BatterySwap { after_s } if dark_s >= after_s => {
@@ -420,12 +422,6 @@ impl Edges {
         self.contact = truth.circuit_closed;
         self.colliding = colliding;
     }
-}
-
-/// The pose a caretaker leaves the robot in: seated in the dock, facing in.
-fn docked_pose(world: &World) -> PlanarPose {
-    let d = world.config().dock.pose;
-    PlanarPose::new(d.x_m, d.y_m, d.yaw_deg + 180.0)
 }
 
 fn station_state(phase: StationPhase) -> StationState {

@@ -572,50 +572,23 @@ fn place(pose: &PlanarPose, (x, y): (f64, f64)) -> (f64, f64) {
     )
 }
 
-/// The dock's wall segments in the world, mirroring the twin's dock
-/// geometry (V-back, pocket, funnel, chamfer on each side), and its axis.
 /// A straight wall or line from one point to another, metres.
 type Segment = [(f64, f64); 2];
 
+/// The dock's wall segments in the world, from the twin's own outline of
+/// the dock, and its axis.
 fn dock_walls(world: &WorldConfig) -> (Vec<Segment>, Segment) {
-    let d = &world.dock;
-    let r = f64::from(world.robot.chassis_radius_m);
-    let phi = f64::from(d.v_back_contact_deg).to_radians();
-    let alpha = f64::from(d.funnel_half_angle_deg).to_radians();
-    let beta = alpha + f64::from(d.chamfer_flare_deg).to_radians();
-    let half_throat = 0.5 * f64::from(d.throat_width_m);
-    let half_mouth = 0.5 * f64::from(d.mouth_width_m);
-    let pocket = f64::from(d.pocket_length_m);
-    let chamfer = f64::from(d.chamfer_length_m);
-    let apex = (-r / phi.cos(), 0.0);
-    let funnel_len = (half_mouth - half_throat) / alpha.tan();
-    let mut walls = Vec::new();
-    for side in [1.0f64, -1.0] {
-        let tangent = (-r * phi.cos(), side * r * phi.sin());
-        let along = (phi.sin(), side * phi.cos());
-        let s_out = (half_throat - r * phi.sin()) / phi.cos();
-        let end = (tangent.0 + along.0 * s_out, tangent.1 + along.1 * s_out);
-        walls.push([apex, end]);
-        let throat = (pocket, side * half_throat);
-        if end.0 < pocket {
-            walls.push([end, throat]);
-        }
-        let mouth = (pocket + funnel_len, side * half_mouth);
-        walls.push([throat, mouth]);
-        let tip = (
-            mouth.0 + beta.cos() * chamfer,
-            mouth.1 + side * beta.sin() * chamfer,
-        );
-        walls.push([mouth, tip]);
-    }
-    let walls = walls
-        .into_iter()
-        .map(|[a, b]| [place(&d.pose, a), place(&d.pose, b)])
+    let pose = &world.dock.pose;
+    let outline = world.dock_outline();
+    let local = |(x, y): (f32, f32)| place(pose, (f64::from(x), f64::from(y)));
+    let walls = outline
+        .walls()
+        .map(|w| [local(w.from), local(w.to)])
         .filter(|[a, b]| [a.0, a.1, b.0, b.1].iter().all(|v| v.is_finite()))
         .collect();
     let axis = [
-        place(&d.pose, (apex.0, 0.0)),
-        place(&d.pose, (pocket + funnel_len + 0.4, 0.0)),
+        local((outline.apex.0, 0.0)),
+        place(pose, (f64::from(outline.mouth_x_m) + 0.4, 0.0)),
     ];
     (walls, axis)
 }

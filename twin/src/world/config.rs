@@ -15,6 +15,7 @@
 use serde::Deserialize;
 
 use super::detmath as dm;
+use super::dock_outline::DockOutline;
 use super::error::ConfigError;
 
 /// A pose on the floor plane (z up, yaw counter-clockwise from +x).
@@ -1135,6 +1136,11 @@ fn non_negative(v: f32, key: &'static str) -> Result<(), ConfigError> {
 }
 
 impl WorldConfig {
+    /// The dock's outline for this robot's chassis.
+    pub fn dock_outline(&self) -> DockOutline {
+        DockOutline::new(&self.dock, self.robot.chassis_radius_m)
+    }
+
     /// Checks every value the builders rely on; never panics.
     pub fn validate(&self) -> Result<(), ConfigError> {
         let p = &self.physics;
@@ -1408,16 +1414,9 @@ impl WorldConfig {
         // The dock must stand inside the room: a pocket poking through a wall
         // would put the wall where the pins should be.
         let (hx, hy) = (0.5 * a.size_x_m, 0.5 * a.size_y_m);
-        let phi = d.v_back_contact_deg.to_radians();
-        let alpha = d.funnel_half_angle_deg.to_radians();
-        let back = -r.chassis_radius_m / dm::cos(phi) - 0.05;
-        let front = d.pocket_length_m
-            + (0.5 * (d.mouth_width_m - d.throat_width_m)) / dm::tan(alpha)
-            + d.chamfer_length_m;
-        let side = 0.5 * d.mouth_width_m + d.chamfer_length_m;
         let yaw = d.pose.yaw_deg.to_radians();
         let (c, s) = (dm::cos(yaw), dm::sin(yaw));
-        for (x, y) in [(back, side), (back, -side), (front, side), (front, -side)] {
+        for (x, y) in self.dock_outline().footprint(d) {
             let wx = d.pose.x_m + x * c - y * s;
             let wy = d.pose.y_m + x * s + y * c;
             check(

@@ -16,6 +16,9 @@
 //! - the holding magnet on the axis, level with the pads, `seated_gap_m` behind
 //!   the nose of a seated robot.
 //!
+//! The plan of all this is worked out once, in [`DockOutline`]; this module
+//! gives it heights and thickness and turns it into colliders.
+//!
 //! What it must not know: the robot's dynamics, the station's electronics. Pins,
 //! the soft stop and the magnet are analytic forces (see `pins.rs`); this module
 //! only says where they are.
@@ -28,6 +31,7 @@ use super::detmath as dm;
 use rapier3d::prelude::*;
 
 use super::config::{DockConfig, PlanarPose};
+use super::dock_outline::{DockOutline, DockWall, PinSeat};
 use super::robot::{GROUP_STATIC, floor_groups, upright};
 
 /// A planar rigid transform from the dock frame to the world.
@@ -104,6 +108,8 @@ pub struct DockGeometry {
     pub hum_source: Vector,
     /// Warmth centre (world), metres.
     pub warm_spot: Vector,
+    /// The plan all of the above was placed from.
+    pub outline: DockOutline,
     /// Fixed colliders of the dock.
     pub colliders: Vec<ColliderHandle>,
     /// Where the blocker goes when the dock is blocked.
@@ -116,7 +122,8 @@ fn static_groups() -> InteractionGroups {
 }
 
 impl DockGeometry {
-    /// Builds the dock's colliders; `robot_radius_m` is the chassis it is made for.
+    /// Builds the dock's colliders from its outline; `robot_radius_m` is the
+    /// chassis it is made for.
     pub fn build(
         cfg: &DockConfig,
         robot_radius_m: f32,
@@ -125,84 +132,46 @@ impl DockGeometry {
         world: &mut PhysicsWorld,
     ) -> Self {
         let f = DockFrame::new(&cfg.pose);
-        let r = robot_radius_m;
+        let outline = DockOutline::new(cfg, robot_radius_m);
         let t = cfg.wall_thickness_m;
         let hw = cfg.wall_height_m;
         let h_floor = cfg.ramp_height_m;
+        let half_throat = 0.5 * cfg.throat_width_m;
         let mut colliders = Vec::new();
-        let friction = cfg.wall_friction;
 
-        // A wall whose inner face runs from a to b (dock frame, 2-D), solid on the
-        // side opposite `inner` (a unit normal pointing into the dock). Faces end
+        // Each wall is solid on the side opposite its inner normal. Faces end
         // exactly at their corners: extending them would poke a ledge into the
         // pocket at the throat, where the inner surface turns outward.
-        let mut wall =
-            |a: (f32, f32), b: (f32, f32), inner: (f32, f32), world: &mut PhysicsWorld| {
-                let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-                let len = (dx * dx + dy * dy).sqrt();
-                if len < 1.0e-4 {
-                    return;
-                }
-                let mid = (
-                    0.5 * (a.0 + b.0) - inner.0 * 0.5 * t,
-                    0.5 * (a.1 + b.1) - inner.1 * 0.5 * t,
-                );
-                let centre = f.point(mid.0, mid.1, 0.5 * hw);
-                let pose = f.pose(centre, dm::atan2(dy, dx));
-                let h = world.insert_collider(
+        for DockWall {
+            from: a,
+            to: b,
+            inner,
+        } in outline.walls()
+        {
+            let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+            let len = (dx * dx + dy * dy).sqrt();
+            if len < 1.0e-4 {
+                continue;
+            }
+            let mid = (
+                0.5 * (a.0 + b.0) - inner.0 * 0.5 * t,
+                0.5 * (a.1 + b.1) - inner.1 * 0.5 * t,
+            );
+            let centre = f.point(mid.0, mid.1, 0.5 * hw);
+            let pose = f.pose(centre, dm::atan2(dy, dx));
+            colliders.push(
+                world.insert_collider(
                     ColliderBuilder::cuboid(0.5 * len, 0.5 * t, 0.5 * hw)
                         .position(pose)
-                        .friction(friction)
+                        .friction(cfg.wall_friction)
                         .friction_combine_rule(CoefficientCombineRule::Min)
                         .collision_groups(static_groups()),
                     Some(ground),
-                );
-                colliders.push(h);
-            };
-
-        // V-back, tangent to a centred chassis at ±phi from the nose (-x).
-        let phi = cfg.v_back_contact_deg.to_radians();
-        let half_throat = 0.5 * cfg.throat_width_m;
-        let apex = (-r / dm::cos(phi), 0.0);
-        for side in [1.0f32, -1.0] {
-            let tangent = (-r * dm::cos(phi), side * r * dm::sin(phi));
-            let inner = (dm::cos(phi), -side * dm::sin(phi));
-            let along = (dm::sin(phi), side * dm::cos(phi));
-            let s_out = (half_throat - r * dm::sin(phi)) / dm::cos(phi);
-            let end = (tangent.0 + along.0 * s_out, tangent.1 + along.1 * s_out);
-            wall(apex, end, inner, world);
-            // Pocket side wall from the V's end to the throat.
-            if end.0 < cfg.pocket_length_m {
-                wall(
-                    end,
-                    (cfg.pocket_length_m, side * half_throat),
-                    (0.0, -side),
-                    world,
-                );
-            }
-            // Funnel wall.
-            let alpha = cfg.funnel_half_angle_deg.to_radians();
-            let funnel_len = (0.5 * cfg.mouth_width_m - half_throat) / dm::tan(alpha);
-            let throat = (cfg.pocket_length_m, side * half_throat);
-            let mouth = (throat.0 + funnel_len, side * 0.5 * cfg.mouth_width_m);
-            wall(
-                throat,
-                mouth,
-                (dm::sin(alpha), -side * dm::cos(alpha)),
-                world,
+                ),
             );
-            // Chamfer: a flared tip.
-            let beta = alpha + cfg.chamfer_flare_deg.to_radians();
-            let tip = (
-                mouth.0 + dm::cos(beta) * cfg.chamfer_length_m,
-                mouth.1 + side * dm::sin(beta) * cfg.chamfer_length_m,
-            );
-            wall(mouth, tip, (dm::sin(beta), -side * dm::cos(beta)), world);
         }
 
-        let alpha = cfg.funnel_half_angle_deg.to_radians();
-        let funnel_len = (0.5 * cfg.mouth_width_m - half_throat) / dm::tan(alpha);
-        let back_x = apex.0 - 0.03;
+        let back_x = outline.floor_back_x_m;
         // Raised pocket floor and ramp.
         if h_floor > 0.0 {
             let len = cfg.pocket_length_m - back_x;
@@ -242,13 +211,13 @@ impl DockGeometry {
         // Mast behind the apex, a little shorter than the LED it carries so the
         // LED itself is never occluded by its own mast.
         let mast_r = 0.01;
-        let emitter_local = (apex.0 - 0.02, 0.0);
+        let mast_x = outline.mast_x_m;
         let mast_h = (cfg.lures.led_height_m - 0.005).max(0.01);
         colliders.push(
             world.insert_collider(
                 ColliderBuilder::cylinder(0.5 * mast_h, mast_r)
                     .position(Pose::from_parts(
-                        f.point(emitter_local.0, 0.0, 0.5 * mast_h),
+                        f.point(mast_x, 0.0, 0.5 * mast_h),
                         upright(),
                     ))
                     .collision_groups(static_groups()),
@@ -256,35 +225,24 @@ impl DockGeometry {
             ),
         );
 
-        // Pins point at the docked centre from ±angle off the nose.
-        let theta = cfg.pins.angle_from_axis_deg.to_radians();
         let z_pin = h_floor + pad_height_m;
-        let reach = cfg.pins.travel_m + 0.004;
-        let pin = |side: f32| {
-            let surface = (-r * dm::cos(theta), side * r * dm::sin(theta));
-            let axis = (dm::cos(theta), -side * dm::sin(theta));
-            let tip = (
-                surface.0 + axis.0 * cfg.pins.nominal_compression_m,
-                surface.1 + axis.1 * cfg.pins.nominal_compression_m,
-            );
-            PinMount {
-                base: f.point(tip.0 - axis.0 * reach, tip.1 - axis.1 * reach, z_pin),
-                axis: f.dir(axis.0, axis.1, 0.0),
-                reach_m: reach,
-            }
+        let pin = |seat: &PinSeat| PinMount {
+            base: f.point(seat.base.0, seat.base.1, z_pin),
+            axis: f.dir(seat.axis.0, seat.axis.1, 0.0),
+            reach_m: seat.reach_m,
         };
 
         let blocker_half = Vector::new(0.03, half_throat + t, 0.05);
         let blocker_pose = f.pose(f.point(cfg.pocket_length_m + 0.06, 0.0, 0.05), 0.0);
-        let _ = funnel_len;
         Self {
             frame: f,
-            pins: [pin(1.0), pin(-1.0)],
-            stop_face_x_m: -r + cfg.soft_stop.rest_compression_m,
-            magnet: f.point(-r - cfg.magnet.seated_gap_m, 0.0, z_pin),
-            emitter: f.point(emitter_local.0, 0.0, cfg.lures.led_height_m),
-            hum_source: f.point(emitter_local.0, 0.0, 0.03),
+            pins: outline.pins.each_ref().map(pin),
+            stop_face_x_m: outline.stop_face_x_m,
+            magnet: f.point(outline.magnet_x_m, 0.0, z_pin),
+            emitter: f.point(mast_x, 0.0, cfg.lures.led_height_m),
+            hum_source: f.point(mast_x, 0.0, 0.03),
             warm_spot: f.point(0.0, 0.0, 0.03),
+            outline,
             colliders,
             blocker_pose,
             blocker_half,

@@ -22,6 +22,7 @@ pub mod arena;
 pub mod config;
 pub mod detmath;
 pub mod dock;
+pub mod dock_outline;
 pub mod error;
 pub mod noise;
 pub mod pins;
@@ -35,6 +36,7 @@ pub mod truth;
 use rapier3d::prelude::*;
 
 pub use config::{ObstacleConfig, PlanarPose, WorldConfig};
+pub use dock_outline::DockOutline;
 pub use error::{ConfigError, WorldError};
 pub use pins::{Pad, PinState};
 pub use sensors::{ChannelInfo, SensorFrame, Unit};
@@ -337,7 +339,7 @@ impl World {
             (b.linvel().dot(chassis.rotation * Vector::X), b.angvel().z)
         });
         let local = self.dock.frame.local(chassis.translation);
-        let facing_dock_deg = self.cfg.dock.pose.yaw_deg + 180.0;
+        let facing_dock_deg = self.dock.outline.docked_pose.yaw_deg;
         let rel = (pose.yaw_deg - facing_dock_deg + 180.0).rem_euclid(360.0) - 180.0;
         let p = &self.power;
         let contact = self.springs.circuit();

@@ -16,6 +16,7 @@
 
 use core::ops::ControlFlow;
 
+use super::dock_outline::docked_pose;
 use super::{ActuatorCommand, GroundTruth, PlanarPose, World, WorldConfig, WorldError};
 
 /// Substeps per control tick: one 1/30 s control period at the default 240 Hz.
@@ -86,9 +87,7 @@ impl StraightDriver {
 /// `offset_m` (both in the dock's frame, y to the dock's left).
 pub fn approach_pose(cfg: &WorldConfig, offset_m: f32, angle_deg: f32, back_m: f32) -> PlanarPose {
     let d = &cfg.dock;
-    let alpha = d.funnel_half_angle_deg.to_radians();
-    let mouth_x =
-        d.pocket_length_m + (0.5 * d.mouth_width_m - 0.5 * d.throat_width_m) / alpha.tan();
+    let mouth_x = cfg.dock_outline().mouth_x_m;
     let heading_local = core::f32::consts::PI + angle_deg.to_radians();
     let (hx, hy) = (heading_local.cos(), heading_local.sin());
     let (sx, sy) = (mouth_x - hx * back_m, offset_m - hy * back_m);
@@ -96,6 +95,6 @@ pub fn approach_pose(cfg: &WorldConfig, offset_m: f32, angle_deg: f32, back_m: f
     PlanarPose::new(
         d.pose.x_m + sx * yaw.cos() - sy * yaw.sin(),
         d.pose.y_m + sx * yaw.sin() + sy * yaw.cos(),
-        d.pose.yaw_deg + 180.0 + angle_deg,
+        docked_pose(&d.pose).yaw_deg + angle_deg,
     )
 }
