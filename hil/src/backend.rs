@@ -22,7 +22,7 @@ use crate::link::budget::LinkBudget;
 use crate::link::native::NativeLink;
 use crate::link::qemu::{self, QemuLink};
 use crate::link::serial::{SerialLink, SerialOptions};
-use crate::scenario::{Scenario, derive_seed};
+use crate::scenario::{Scenario, scenario_stream_seed};
 
 /// The baud rate of `serial:PORT` without `@BAUD`.
 pub const DEFAULT_BAUD: u32 = 115_200;
@@ -214,7 +214,7 @@ pub fn open_link(
 /// # Errors
 /// A link error if the native firmware cannot be set up.
 pub fn native_link(scenario: &Scenario) -> Result<Box<dyn Link>, RigError> {
-    let seed = derive_seed(scenario.run.seed, "comparator");
+    let seed = scenario_stream_seed(scenario.run.seed, "comparator");
     match crate::comparator::comparator_link(scenario.run.controller, seed) {
         Some(link) => Ok(link),
         None => Ok(Box::new(NativeLink::new(

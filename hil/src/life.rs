@@ -16,6 +16,7 @@ use emergent_firmware::organism::spatial_memory::PLACE_CELLS;
 use crate::error::RigError;
 use crate::link::LinkError;
 use crate::link::native::NativeOrganism;
+use crate::signals::VARIABLES;
 
 /// A life-state blob to start a run from, and the file it came from (which
 /// an error names).
@@ -106,7 +107,7 @@ pub fn inspect(path: &Path) -> Result<LifeReport, RigError> {
             .into_iter()
             .map(|v| {
                 (
-                    format!("{v:?}").to_lowercase(),
+                    VARIABLES[v.index()].to_owned(),
                     life.physiology.get(v).to_num::<f64>(),
                 )
             })

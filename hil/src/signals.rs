@@ -18,8 +18,10 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Physiology variable names, in the firmware's order.
-pub const VARIABLES: [&str; 7] = [
+/// Physiology variable names, indexed by the firmware's
+/// [`Variable::index`](emergent_firmware::organism::coupling::Variable::index):
+/// the one place the rig names them (scenario keys, signal names, reports).
+pub const VARIABLES: [&str; emergent_firmware::organism::coupling::VARIABLES] = [
     "energy",
     "fatigue",
     "safety",
@@ -289,5 +291,18 @@ impl SignalNames {
         index(&self.sensors, name)
             .and_then(|i| r.sensors.get(i))
             .map(|v| f64::from(*v))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::VARIABLES;
+    use emergent_firmware::organism::coupling::Variable;
+
+    #[test]
+    fn each_variable_name_is_its_firmware_variable_in_lower_case() {
+        for v in Variable::ALL {
+            assert_eq!(VARIABLES[v.index()], format!("{v:?}").to_lowercase());
+        }
     }
 }

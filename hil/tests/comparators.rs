@@ -10,7 +10,7 @@ use emergent_hil::link::{Boot, Link, LinkError};
 use emergent_hil::lockstep::{self, Outputs, RunOptions};
 use emergent_hil::progress::Progress;
 use emergent_hil::record::Summary;
-use emergent_hil::scenario::{Scenario, derive_seed};
+use emergent_hil::scenario::{Scenario, scenario_stream_seed};
 use emergent_twin::world::{GroundTruth, PlanarPose, World};
 
 fn first_life() -> Scenario {
@@ -36,7 +36,8 @@ impl Bench {
     fn new(scenario: &Scenario, controller: Controller, seed: u64) -> Self {
         let config = scenario.config::<SENSORS, ACTUATORS>().expect("body fits");
         let wiring = scenario.wiring::<SENSORS, ACTUATORS>().expect("wiring");
-        let world = World::new(scenario.world.clone(), derive_seed(seed, "twin")).expect("world");
+        let world =
+            World::new(scenario.world.clone(), scenario_stream_seed(seed, "twin")).expect("world");
         let adapter = BodyAdapter::new(world.channels(), &config.schema, &wiring).expect("adapter");
         let mut link = link(controller, seed);
         let boot = link.configure(&config).expect("configures");

@@ -21,7 +21,7 @@ use emergent_firmware::board::couplings::reference_config;
 use emergent_firmware::frame::{ActionFrame, SensorFrame};
 use emergent_firmware::organism::OrganismConfig;
 use emergent_hil::body_adapter::{ACTUATORS, SENSORS};
-use emergent_hil::link::native::NativeLink;
+use emergent_hil::link::native::{CAPACITY, NativeLink};
 use emergent_hil::link::qemu::{self, QemuLink};
 use emergent_hil::link::serial::SerialOptions;
 use emergent_hil::link::{Boot, Link, LinkError, TickAnswer};
@@ -105,7 +105,7 @@ fn rv32_ticks_fit_the_budget_and_do_not_grow_past_the_baseline() {
     native.configure(&cfg).expect("native configure");
     let mut t = 0;
     let started = Instant::now();
-    while native.organism().life().memory.occupied() < 1024 && t < 200_000 {
+    while native.organism().life().memory.occupied() < CAPACITY && t < 200_000 {
         let frame = restless_frame(&cfg, t);
         let board = link.tick(&frame).expect("a QEMU tick");
         let host = native.tick(&frame).expect("a native tick");
@@ -115,7 +115,7 @@ fn rv32_ticks_fit_the_budget_and_do_not_grow_past_the_baseline() {
     let fill_s = started.elapsed().as_secs_f64();
     assert_eq!(
         native.organism().life().memory.occupied(),
-        1024,
+        CAPACITY,
         "memory filled after {t} ticks"
     );
 

@@ -99,7 +99,7 @@ fn native_and_board_emu_over_a_pty_give_identical_actions_and_state_hash() {
 }
 
 use emergent_hil::link::faults::{FaultPlan, FaultRates, FaultyStream};
-use emergent_hil::scenario::derive_seed;
+use emergent_hil::scenario::scenario_stream_seed;
 
 /// A run over a pty to an emulated board, through a fault plan.
 fn faulty_run(
@@ -115,7 +115,7 @@ fn faulty_run(
     let stream = FaultyStream::new(
         host,
         plan,
-        derive_seed(scenario.run.seed, "fault"),
+        scenario_stream_seed(scenario.run.seed, "fault"),
         Some(emu.reset_button()),
     );
     let dir = out_dir(name);

@@ -36,8 +36,9 @@ use emergent_firmware::board::reference::{ACTUATORS, SENSORS};
 use emergent_firmware::life_state;
 use emergent_firmware::organism::Organism;
 
-/// Capacity of the image's organism, as the QEMU image's.
-pub const CAPACITY: usize = 1024;
+/// Capacity of the image's organism: the firmware's default, as in the QEMU
+/// image and the rig's native build.
+pub const CAPACITY: usize = emergent_firmware::organism::DEFAULT_CAPACITY;
 
 /// The image's organism.
 pub type Body = Organism<SENSORS, ACTUATORS, CAPACITY>;

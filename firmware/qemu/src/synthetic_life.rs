@@ -13,7 +13,7 @@ pub const TICKS: u32 = 2000;
 
 /// Contingency capacity of the image's organism, as in the rig's native
 /// build, so both backends run the same organism.
-pub const CAPACITY: usize = 1024;
+pub const CAPACITY: usize = emergent_firmware::organism::DEFAULT_CAPACITY;
 
 /// The organism of the image (both binaries).
 pub type Body = Organism<SENSORS, ACTUATORS, CAPACITY>;

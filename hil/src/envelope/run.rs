@@ -22,7 +22,7 @@ use emergent_twin::world::{ActuatorCommand, GroundTruth, World, WorldError};
 use indicatif::ProgressBar;
 
 use super::design::DockDesign;
-use crate::scenario::derive_seed;
+use crate::scenario::scenario_stream_seed;
 
 /// Control ticks the robot rests after being placed, so it lands on its
 /// wheels before the driver starts.
@@ -132,7 +132,7 @@ pub fn approaches(design: &DockDesign) -> Vec<Approach> {
 pub fn run_approach(design: &DockDesign, a: &Approach) -> Result<ApproachResult, WorldError> {
     let cfg = design.world();
     let start = approach_pose(&cfg, a.offset_m, a.yaw_deg, design.grid.start_back_m);
-    let seed = derive_seed(
+    let seed = scenario_stream_seed(
         design.seed,
         &format!(
             "dock-envelope/{}/{}/{}",

@@ -58,7 +58,7 @@ pub struct FaultyStream<T> {
 
 impl<T: ByteStream> FaultyStream<T> {
     /// Wraps `inner`; `seed` is the run's fault stream (derive it with
-    /// `crate::scenario::derive_seed(seed, "fault")`). `reset_button` is
+    /// `crate::scenario::scenario_stream_seed(seed, "fault")`). `reset_button` is
     /// what a scheduled reset presses (a [`super::board_emu::BoardEmu`]'s).
     pub fn new(
         inner: T,

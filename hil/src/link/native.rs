@@ -16,8 +16,8 @@ use emergent_twin::flash::RobotFlash;
 use super::{Boot, Introspection, Link, LinkError, TickAnswer};
 use crate::body_adapter::{ACTUATORS, SENSORS};
 
-/// Contingency capacity of the native build.
-pub const CAPACITY: usize = 1024;
+/// Contingency capacity of the native build: the firmware's default.
+pub const CAPACITY: usize = emergent_firmware::organism::DEFAULT_CAPACITY;
 
 /// The organism of the native build.
 pub type NativeOrganism = Organism<SENSORS, ACTUATORS, CAPACITY>;

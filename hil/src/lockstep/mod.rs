@@ -45,7 +45,7 @@ use crate::error::RigError;
 use crate::life::StartingLife;
 use crate::link::serial::SerialStats;
 use crate::link::{Boot, Introspection, Link, LinkError};
-use crate::scenario::{RescuePolicy, Scenario, derive_seed};
+use crate::scenario::{RescuePolicy, Scenario, scenario_stream_seed};
 use crate::signals::{Event, EventKind, MemoryFigures, StationState, TickRecord, Truth};
 use perturbations::{Schedule, apply, describe};
 use power::Power;
@@ -132,7 +132,7 @@ impl<'a> Lockstep<'a> {
         let wiring = scenario.wiring::<SENSORS, ACTUATORS>()?;
         let world = World::new(
             scenario.world.clone(),
-            derive_seed(scenario.run.seed, "twin"),
+            scenario_stream_seed(scenario.run.seed, "twin"),
         )?;
         let adapter = BodyAdapter::new(world.channels(), &config.schema, &wiring)?;
         let boot = link.configure(&config)?;

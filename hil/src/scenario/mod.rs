@@ -5,7 +5,7 @@
 //! ```toml
 //! [run]
 //! name = "short"            # default: the file stem
-//! seed = 7                  # every random stream derives from it (derive_seed)
+//! seed = 7                  # every random stream derives from it (scenario_stream_seed)
 //! duration_s = 60
 //! tick_hz = 20              # 15..=30
 //! physics_hz = 240          # a multiple of tick_hz
@@ -77,7 +77,9 @@ pub use organism::OrganismSpec;
 pub use perturbation::{Perturbation, PerturbationAction};
 pub use rescue::RescuePolicy;
 pub use run::RunSpec;
-pub use seed::{STREAM_FAULT, STREAM_ORGANISM, STREAM_PERTURBATION, STREAM_TWIN, derive_seed};
+pub use seed::{
+    STREAM_FAULT, STREAM_ORGANISM, STREAM_PERTURBATION, STREAM_TWIN, scenario_stream_seed,
+};
 
 /// One named expectation of a scenario.
 #[derive(Clone, Debug, PartialEq)]
@@ -444,7 +446,7 @@ impl Scenario {
         config.schema = chosen.schema;
         config.params = self.organism.params.clone();
         config.ablations = self.organism.ablations;
-        config.seed = derive_seed(self.run.seed, STREAM_ORGANISM);
+        config.seed = scenario_stream_seed(self.run.seed, STREAM_ORGANISM);
         Ok(config)
     }
 

@@ -30,7 +30,7 @@ pub const MAX_SEED: u64 = i64::MAX as u64;
 #[derive(Clone, Debug, PartialEq)]
 pub struct RunSpec {
     /// The one seed every random stream is derived from
-    /// ([`super::derive_seed`]).
+    /// ([`super::scenario_stream_seed`]).
     pub seed: u64,
     /// Length of the run, seconds of virtual time.
     pub duration_s: f64,

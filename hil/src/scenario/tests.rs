@@ -315,7 +315,7 @@ fn the_whole_reference_body_keeps_the_reference_couplings() {
         emergent_firmware::board::couplings::reference_config::<16, 5>(0).expect("reference");
     assert_eq!(config.schema, reference.schema);
     assert_eq!(config.couplings, reference.couplings);
-    assert_eq!(config.seed, derive_seed(5, STREAM_ORGANISM));
+    assert_eq!(config.seed, scenario_stream_seed(5, STREAM_ORGANISM));
     assert_eq!(config.params, s.organism.params);
 }
 

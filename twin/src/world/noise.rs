@@ -67,19 +67,26 @@ impl core::hash::Hasher for Fnv1a64 {
     }
 }
 
-/// Mixes a 64-bit value (SplitMix64 finaliser); used to decorrelate derived seeds.
-fn mix64(mut z: u64) -> u64 {
+/// The SplitMix64 finaliser: mixes a 64-bit value so nearby inputs give
+/// unrelated outputs. Shared by every seed derivation in the workspace.
+pub fn splitmix64_finalise(mut z: u64) -> u64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
     z ^ (z >> 31)
 }
 
-/// Derives a sub-seed from the world seed and a stream name.
-pub fn derive_seed(world_seed: u64, name: &str) -> u64 {
+/// The seed of the twin's own noise stream `name` (a sensor's noise, the RF
+/// shadowing field) under the world seed: FNV-1a-64 over the seed's
+/// little-endian bytes then the name, finalised by SplitMix64.
+///
+/// Not the rig's `scenario_stream_seed`, which derives the world seed itself
+/// from the scenario's and mixes differently; each is fixed because recorded
+/// runs and golden hashes depend on it, so neither may become the other.
+pub fn twin_stream_seed(world_seed: u64, name: &str) -> u64 {
     let mut h = Fnv1a64::default();
     h.u64(world_seed);
     h.bytes(name.as_bytes());
-    mix64(h.finish())
+    splitmix64_finalise(h.finish())
 }
 
 /// One named random stream.
@@ -92,7 +99,7 @@ impl NoiseStream {
     /// The stream called `name` under `world_seed`.
     pub fn named(world_seed: u64, name: &str) -> Self {
         Self {
-            rng: Xoshiro256PlusPlus::seed_from_u64(derive_seed(world_seed, name)),
+            rng: Xoshiro256PlusPlus::seed_from_u64(twin_stream_seed(world_seed, name)),
         }
     }
 
@@ -151,8 +158,8 @@ impl CorrelatedField {
         h.u64(self.seed);
         h.u64(ix as u64);
         h.u64(iy as u64);
-        let a = mix64(h.finish());
-        let b = mix64(a ^ 0x9e37_79b9_7f4a_7c15);
+        let a = splitmix64_finalise(h.finish());
+        let b = splitmix64_finalise(a ^ 0x9e37_79b9_7f4a_7c15);
         let u1 = ((a >> 40) as f32 / (1u64 << 24) as f32).max(1.0e-7);
         let u2 = (b >> 40) as f32 / (1u64 << 24) as f32;
         (-2.0 * dm::ln(u1)).sqrt() * dm::cos(core::f32::consts::TAU * u2)

@@ -13,7 +13,7 @@
 use super::SenseContext;
 use crate::world::config::MountPose;
 use crate::world::detmath as dm;
-use crate::world::noise::{CorrelatedField, NoiseStream, derive_seed};
+use crate::world::noise::{CorrelatedField, NoiseStream, twin_stream_seed};
 
 /// Receiver sensitivity floor, dBm.
 const NOISE_FLOOR_DBM: f32 = -100.0;
@@ -28,7 +28,7 @@ pub(super) struct Rssi {
 impl Rssi {
     pub(super) fn new(world_seed: u64) -> Self {
         Self {
-            seed: derive_seed(world_seed, "rf/shadowing"),
+            seed: twin_stream_seed(world_seed, "rf/shadowing"),
         }
     }
 
