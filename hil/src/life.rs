@@ -8,7 +8,7 @@
 
 use std::path::{Path, PathBuf};
 
-use emergent_firmware::board::couplings::reference_config;
+use emergent_firmware::board::reference_couplings::reference_config;
 use emergent_firmware::life_state;
 use emergent_firmware::organism::coupling::Variable;
 use emergent_firmware::organism::spatial_memory::PLACE_CELLS;

@@ -17,7 +17,7 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use emergent_firmware::board::couplings::reference_config;
+use emergent_firmware::board::reference_couplings::reference_config;
 use emergent_firmware::frame::{ActionFrame, SensorFrame};
 use emergent_firmware::organism::OrganismConfig;
 use emergent_hil::body_adapter::{ACTUATORS, SENSORS};

@@ -243,7 +243,8 @@ fn a_life_carries_across_two_runs_and_the_second_starts_where_the_first_ended() 
     let age = |p: &Path| {
         let blob = std::fs::read(p).expect("life saved");
         let mut o = Box::new(emergent_hil::link::native::NativeOrganism::new());
-        let cfg = emergent_firmware::board::couplings::reference_config(0).expect("reference");
+        let cfg =
+            emergent_firmware::board::reference_couplings::reference_config(0).expect("reference");
         o.configure(&cfg).expect("configure");
         life_state::restore(&mut *o, &mut &blob[..]).expect("restores");
         (o.age(), o.life().memory.occupied())

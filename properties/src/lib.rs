@@ -5,7 +5,7 @@
 //! The suites assert invariants of the firmware core against any input; the
 //! fixtures only decide which body the core lives in.
 
-use emergent_firmware::board::{couplings, reference};
+use emergent_firmware::board::{reference, reference_couplings};
 use emergent_firmware::frame::SensorFrame;
 use emergent_firmware::organism::{Organism, OrganismConfig};
 use proptest::prelude::*;
@@ -17,7 +17,7 @@ pub const A: usize = reference::ACTUATORS;
 
 /// The reference robot's configuration with `seed`.
 pub fn config(seed: u64) -> OrganismConfig<S, A> {
-    match couplings::reference_config::<S, A>(seed) {
+    match reference_couplings::reference_config::<S, A>(seed) {
         Ok(c) => c,
         Err(e) => panic!("the reference body fits its own maxima: {e:?}"),
     }

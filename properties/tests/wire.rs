@@ -6,8 +6,8 @@
 //! ticks without a valid sensor frame.
 
 use emergent_firmware::agent::{Agent, NoTickCost};
-use emergent_firmware::board::couplings::reference_config;
 use emergent_firmware::board::reference::{ACTUATORS, SENSORS};
+use emergent_firmware::board::reference_couplings::reference_config;
 use emergent_firmware::organism::Organism;
 use emergent_firmware::wire::{
     self, ActionFrameMsg, BoardMessage, CHUNK_LEN, Capabilities, DEFMT_FRAME_LEN, ErrorCode, Hello,

@@ -12,11 +12,8 @@
 //! - I²R heating into one thermal mass with a thermal resistance to ambient,
 //!   integrated implicitly (stable for any `dt_s`, and only `+ − × ÷`, so the
 //!   result is the same bit for bit on every host);
-//! - the robot's electronics rail with under-voltage hysteresis: it browns out
-//!   when the terminal voltage falls below `brownout_v` and comes back only
-//!   above `recovery_v` (> `brownout_v`). When the load vanishes at brownout
-//!   the voltage rebounds by `i·r`; the gap keeps that rebound from rebooting
-//!   the robot, so the firmware cannot boot-loop on a flat cell.
+//! - the robot's electronics rail, fed from the terminal voltage: its
+//!   brownouts and recoveries are [`crate::power_rail`]'s.
 //!
 //! Not modelled (documented simplifications): RC polarisation/relaxation,
 //! temperature or ageing dependence of resistance and capacity, self-discharge
@@ -29,6 +26,8 @@
 //! Invariants: `0 ≤ soc ≤ 1`; a step with non-finite or negative-time input is
 //! refused with an error and changes nothing; the rail changes state only by
 //! crossing `brownout_v` downward or `recovery_v` upward.
+
+use crate::power_rail::{PowerRail, Rail, RailEvent};
 
 /// A point of the open-circuit-voltage curve.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -187,24 +186,6 @@ pub enum BatteryStepError {
     },
 }
 
-/// Whether the robot's electronics have power.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Rail {
-    /// Powered: the firmware runs.
-    On,
-    /// Browned out: the firmware is off, RAM is lost.
-    BrownedOut,
-}
-
-/// A rail transition during a step.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum RailEvent {
-    /// The terminal voltage fell below `brownout_v`.
-    BrownedOut,
-    /// The terminal voltage rose above `recovery_v`: the robot boots.
-    Recovered,
-}
-
 /// What the cell looks like after a step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BatteryReading {
@@ -230,9 +211,7 @@ pub struct Battery {
     config: BatteryConfig,
     charge_ah: f64,
     temperature_c: f64,
-    rail: Rail,
-    brownouts: u32,
-    recoveries: u32,
+    rail: PowerRail,
     throughput_ah: f64,
 }
 
@@ -306,14 +285,12 @@ impl Battery {
         let mut battery = Self {
             charge_ah: config.initial_soc * config.capacity_ah,
             temperature_c: config.ambient_c,
-            rail: Rail::On,
-            brownouts: 0,
-            recoveries: 0,
+            rail: PowerRail::new(Rail::On),
             throughput_ah: 0.0,
             config,
         };
         if battery.ocv_v() <= battery.config.recovery_v {
-            battery.rail = Rail::BrownedOut;
+            battery.rail = PowerRail::new(Rail::BrownedOut);
         }
         Ok(battery)
     }
@@ -355,17 +332,17 @@ impl Battery {
 
     /// Rail state.
     pub const fn rail(&self) -> Rail {
-        self.rail
+        self.rail.state()
     }
 
     /// Brownouts so far.
     pub const fn brownouts(&self) -> u32 {
-        self.brownouts
+        self.rail.brownouts()
     }
 
     /// Recoveries (boots after a brownout) so far.
     pub const fn recoveries(&self) -> u32 {
-        self.recoveries
+        self.rail.recoveries()
     }
 
     /// Total charge moved in either direction (for cycle counting).
@@ -415,26 +392,16 @@ impl Battery {
                 / (1.0 + k);
 
         let terminal_v = self.terminal_v(current_a);
-        let event = match self.rail {
-            Rail::On if terminal_v < self.config.brownout_v => {
-                self.rail = Rail::BrownedOut;
-                self.brownouts += 1;
-                Some(RailEvent::BrownedOut)
-            }
-            Rail::BrownedOut if terminal_v > self.config.recovery_v => {
-                self.rail = Rail::On;
-                self.recoveries += 1;
-                Some(RailEvent::Recovered)
-            }
-            _ => None,
-        };
+        let event = self
+            .rail
+            .follow(terminal_v, self.config.brownout_v, self.config.recovery_v);
         Ok(BatteryReading {
             terminal_v,
             current_a,
             soc: self.soc(),
             temperature_c: self.temperature_c,
             heat_w,
-            rail: self.rail,
+            rail: self.rail.state(),
             event,
         })
     }

@@ -15,7 +15,8 @@
 //! for bit.
 
 pub mod battery;
-pub mod charger;
+pub mod dock_circuit;
 pub mod flash;
 pub mod motor;
+pub mod power_rail;
 pub mod world;

@@ -11,10 +11,11 @@
 use emergent_station::{
     ChargePhase, EmitterProfiles, Fault, Station, StationConfig, StationOutput, StationState,
 };
-use emergent_twin::battery::{Battery, BatteryConfig, Rail};
-use emergent_twin::charger::{
-    ChargeFlow, ChargerSource, ChargerStage, ContactPolarity, DockContact, charge_flow,
+use emergent_twin::battery::{Battery, BatteryConfig};
+use emergent_twin::dock_circuit::{
+    ChargeFlow, ChargerSource, ChargerStage, DockContact, DockingPolarity, charge_flow,
 };
+use emergent_twin::power_rail::Rail;
 
 const STEP_MS: u32 = 100;
 /// Robot electronics while powered (ESP32-C3 and sensors, motors idle).
@@ -22,7 +23,7 @@ const ROBOT_LOAD_A: f64 = 0.08;
 
 const PINS: DockContact = DockContact {
     resistance_ohm: 0.05,
-    polarity: ContactPolarity::Normal,
+    polarity: DockingPolarity::Normal,
 };
 
 struct Bench {
@@ -284,7 +285,7 @@ fn charging_heat_in_a_hot_room_trips_over_temperature_until_the_cell_cools() {
 fn a_robot_docked_backwards_trips_reverse_polarity_and_never_gets_current() {
     let mut bench = Bench::new(0.5, 25.0);
     bench.contact = Some(DockContact {
-        polarity: ContactPolarity::Reversed,
+        polarity: DockingPolarity::Reversed,
         ..PINS
     });
     let (out, flow) = bench.tick();

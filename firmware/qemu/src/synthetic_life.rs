@@ -3,8 +3,8 @@
 //! The host build prints the same line as the RV32 build, so CI can prove
 //! the core is bit-identical across targets.
 
-use emergent_firmware::board::couplings::reference_config;
 use emergent_firmware::board::reference::{ACTUATORS, SENSORS};
+use emergent_firmware::board::reference_couplings::reference_config;
 use emergent_firmware::frame::SensorFrame;
 use emergent_firmware::organism::Organism;
 

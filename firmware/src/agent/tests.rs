@@ -4,8 +4,8 @@
 extern crate std;
 
 use super::*;
-use crate::board::couplings::reference_config;
 use crate::board::reference::{ACTUATORS, SENSORS};
+use crate::board::reference_couplings::reference_config;
 use crate::frame::{ActionFrame, SensorFrame, TickCost};
 use crate::wire::{LOG_TEXT_LEN, encode_config, encode_host_message};
 use std::boxed::Box;

@@ -33,13 +33,13 @@
 
 pub mod adc;
 pub mod bumper;
-pub mod couplings;
 pub mod ina219;
 pub mod kinds;
 pub mod led;
 pub mod motor;
 pub mod mpu6050;
 pub mod reference;
+pub mod reference_couplings;
 mod register;
 pub mod tof;
 pub mod wiring;

@@ -5,8 +5,8 @@ use super::sizes::{
     sensor_frame_msg_max_len,
 };
 use super::*;
-use crate::board::couplings::reference_config;
 use crate::board::reference::{ACTUATORS, SENSORS};
+use crate::board::reference_couplings::reference_config;
 use crate::fixed_point::Fx;
 use crate::organism::OrganismConfig;
 use crate::organism::coupling::{

@@ -14,8 +14,8 @@
 //! build too small for it is a [`ScenarioError`], never a panic or a
 //! truncated body.
 
-use emergent_firmware::board::couplings::reference_couplings;
 use emergent_firmware::board::reference::{ACTUATORS, ReferenceBody, SENSORS, reference_body};
+use emergent_firmware::board::reference_couplings::reference_couplings;
 use emergent_firmware::board::wiring::BoardWiring;
 use emergent_firmware::organism::coupling::{ChargeSource, Coupling, FuelGauge, Transform};
 use emergent_firmware::schema::BodySchema;

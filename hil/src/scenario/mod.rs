@@ -438,7 +438,7 @@ impl Scenario {
         // The board is built for the cell it carries: its gauge is
         // programmed with the cell's rated capacity and the tick rate, as
         // a designer sets them (a rating, not the cell's state).
-        emergent_firmware::board::couplings::fit_cell(
+        emergent_firmware::board::reference_couplings::fit_cell(
             &mut config.couplings,
             (f64::from(self.world.power.capacity_ah) * 1000.0).round() as u32,
             self.run.tick_hz,

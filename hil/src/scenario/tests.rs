@@ -311,8 +311,8 @@ fn a_body_is_chosen_and_ordered_by_channel_name() {
 fn the_whole_reference_body_keeps_the_reference_couplings() {
     let s = parse(MINIMAL);
     let config = s.config::<16, 5>().expect("fits");
-    let reference =
-        emergent_firmware::board::couplings::reference_config::<16, 5>(0).expect("reference");
+    let reference = emergent_firmware::board::reference_couplings::reference_config::<16, 5>(0)
+        .expect("reference");
     assert_eq!(config.schema, reference.schema);
     assert_eq!(config.couplings, reference.couplings);
     assert_eq!(config.seed, scenario_stream_seed(5, STREAM_ORGANISM));

@@ -43,7 +43,7 @@ pub use sensors::{ChannelInfo, SensorFrame, Unit};
 pub use station_port::StationPhase;
 pub use truth::GroundTruth;
 
-use crate::battery::RailEvent;
+use crate::power_rail::RailEvent;
 use arena::Arena;
 use dock::DockGeometry;
 use noise::Fnv1a64;

@@ -43,7 +43,7 @@
 use super::detmath as dm;
 use rapier3d::prelude::*;
 
-use crate::charger::{ContactPolarity, DockContact};
+use crate::dock_circuit::{DockContact, DockingPolarity};
 
 use super::config::{DockConfig, MagnetConfig, PadConfig, PinConfig, SoftStopConfig};
 use super::dock::{DockGeometry, PinMount};
@@ -298,8 +298,8 @@ impl DockSprings {
             return None;
         }
         let polarity = match (plus.pad, minus.pad) {
-            (Some(Pad::Right), Some(Pad::Left)) => ContactPolarity::Normal,
-            (Some(Pad::Left), Some(Pad::Right)) => ContactPolarity::Reversed,
+            (Some(Pad::Right), Some(Pad::Left)) => DockingPolarity::Normal,
+            (Some(Pad::Left), Some(Pad::Right)) => DockingPolarity::Reversed,
             _ => return None,
         };
         Some(DockContact {

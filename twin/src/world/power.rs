@@ -15,13 +15,14 @@
 //! logic draws nothing; charging current is zero unless the circuit is closed
 //! and the station's output is enabled; nothing here reads a clock.
 
-use crate::battery::{Battery, BatteryConfig, Rail, RailEvent};
+use crate::battery::{Battery, BatteryConfig};
 use crate::motor::{Motor, MotorConfig};
+use crate::power_rail::{Rail, RailEvent};
 
 use super::config::{PowerConfig, RobotConfig};
 use super::error::WorldError;
 use super::station_port::{StationPhase, StationPort};
-use crate::charger::{ChargerSource, ChargerStage, DockContact, charge_flow};
+use crate::dock_circuit::{ChargerSource, ChargerStage, DockContact, charge_flow};
 use emergent_station::{StationConfig, StationInputs};
 
 /// One substep's electrical picture (ground truth and sensor source).

@@ -68,7 +68,7 @@ pub enum ChargerStage {
 
 /// How the robot sits on the pins.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum ContactPolarity {
+pub enum DockingPolarity {
     /// Dock + to robot +.
     #[default]
     Normal,
@@ -82,7 +82,7 @@ pub struct DockContact {
     /// Total resistance of both pins and their landing pads (from compression).
     pub resistance_ohm: f64,
     /// Orientation.
-    pub polarity: ContactPolarity,
+    pub polarity: DockingPolarity,
 }
 
 /// Why a circuit evaluation was refused.
@@ -173,8 +173,8 @@ pub fn charge_flow(
         ChargerStage::CurrentLimitFailed => f64::INFINITY,
     };
     let (sign, drive_v) = match contact.polarity {
-        ContactPolarity::Normal => (1.0, v_set - ocv + load_a * r_i),
-        ContactPolarity::Reversed => (-1.0, v_set + ocv - load_a * r_i),
+        DockingPolarity::Normal => (1.0, v_set - ocv + load_a * r_i),
+        DockingPolarity::Reversed => (-1.0, v_set + ocv - load_a * r_i),
     };
     // r_i > 0 (validated by the battery), so the division is defined.
     let i = if source.enabled {
@@ -229,7 +229,7 @@ mod tests {
     };
     const PIN: Option<DockContact> = Some(DockContact {
         resistance_ohm: 0.05,
-        polarity: ContactPolarity::Normal,
+        polarity: DockingPolarity::Normal,
     });
 
     #[test]
@@ -277,7 +277,7 @@ mod tests {
         assert!((f.station_v - b.ocv_v()).abs() < 1e-12);
         let rev = Some(DockContact {
             resistance_ohm: 0.05,
-            polarity: ContactPolarity::Reversed,
+            polarity: DockingPolarity::Reversed,
         });
         let f = flow(off, ChargerStage::Healthy, rev, &b, 0.0);
         assert!((f.station_v + b.ocv_v()).abs() < 1e-12);
@@ -298,7 +298,7 @@ mod tests {
         assert!(charge_flow(ON, ChargerStage::Healthy, PIN, &b, -1.0).is_err());
         let bad_pin = Some(DockContact {
             resistance_ohm: f64::INFINITY,
-            polarity: ContactPolarity::Normal,
+            polarity: DockingPolarity::Normal,
         });
         assert!(charge_flow(ON, ChargerStage::Healthy, bad_pin, &b, 0.0).is_err());
     }
