@@ -21,6 +21,7 @@ pub struct FrameReport {
 
 /// The count a dead part gives: 0, or the range bound nearest 0 when 0 is
 /// outside the range. A dead part reads a fixed value, not noise.
+#[must_use]
 pub fn dead_count(min: i16, max: i16) -> i16 {
     0i16.clamp(min.min(max), max.max(min))
 }
@@ -33,6 +34,7 @@ pub fn dead_count(min: i16, max: i16) -> i16 {
 /// channels' `(min, max)`; a `masked` channel reads [`dead_count`]; every
 /// count is then held to its range, and counts past the active channels are
 /// 0.
+#[must_use = "composing a frame changes nothing: the frame is the only result"]
 pub fn compose_frame(
     wiring: &BoardWiring<SENSORS, ACTUATORS>,
     ranges: &[(i16, i16)],

@@ -91,12 +91,14 @@ pub struct VirtualI2cBuilder {
 
 impl VirtualI2cBuilder {
     /// Attaches `device`; the caller keeps its handle to present values.
+    #[must_use = "the device is on the bus only if the returned builder is built"]
     pub fn attach<T: I2cTarget + 'static>(mut self, device: &Shared<T>) -> Self {
         self.targets.push(device.as_target());
         self
     }
 
     /// The finished bus.
+    #[must_use = "a bus nobody holds serves no driver"]
     pub fn build(self) -> VirtualI2c {
         VirtualI2c {
             targets: self.targets.into(),
@@ -106,6 +108,7 @@ impl VirtualI2cBuilder {
 
 impl VirtualI2c {
     /// Starts a bus with no devices.
+    #[must_use = "a builder does nothing until built"]
     pub fn builder() -> VirtualI2cBuilder {
         VirtualI2cBuilder::default()
     }

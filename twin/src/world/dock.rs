@@ -124,6 +124,7 @@ fn static_groups() -> InteractionGroups {
 impl DockGeometry {
     /// Builds the dock's colliders from its outline; `robot_radius_m` is the
     /// chassis it is made for.
+    #[must_use = "the colliders are in the world, but the pins, magnet and emitters are placed only in the returned geometry"]
     pub fn build(
         cfg: &DockConfig,
         robot_radius_m: f32,

@@ -113,6 +113,7 @@ const BACK_CLEARANCE_M: f32 = 0.05;
 
 impl DockOutline {
     /// The outline of `dock` built for a round chassis of `chassis_radius_m`.
+    #[must_use]
     pub fn new(dock: &DockConfig, chassis_radius_m: f32) -> Self {
         let r = chassis_radius_m;
         let phi = dock.v_back_contact_deg.to_radians();
@@ -202,6 +203,7 @@ impl DockOutline {
     /// The corners of the rectangle, in the dock frame, that holds the whole
     /// dock: from behind the mast to the chamfers' reach ahead of the mouth,
     /// and as wide as the mouth with its chamfers.
+    #[must_use]
     pub fn footprint(&self, dock: &DockConfig) -> [DockPoint; 4] {
         let back = self.apex.0 - BACK_CLEARANCE_M;
         let front = self.mouth_x_m + dock.chamfer_length_m;
@@ -212,6 +214,7 @@ impl DockOutline {
 
 /// The pose of a robot seated in a dock placed at `dock_pose`: its centre on
 /// the dock's origin, facing into the pocket (against the mouth's direction).
+#[must_use]
 pub fn docked_pose(dock_pose: &PlanarPose) -> PlanarPose {
     PlanarPose::new(dock_pose.x_m, dock_pose.y_m, dock_pose.yaw_deg + 180.0)
 }

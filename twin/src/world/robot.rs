@@ -72,6 +72,7 @@ pub fn upright() -> Rotation {
 
 impl RobotBody {
     /// Builds the robot at its start pose.
+    #[must_use = "the bodies are in the world, but their handles are only in the returned robot"]
     pub fn build(cfg: &RobotConfig, world: &mut PhysicsWorld) -> Self {
         let radius = cfg.chassis_radius_m;
         let half_h = 0.5 * cfg.chassis_height_m;
