@@ -8,7 +8,7 @@
 
 use std::path::{Path, PathBuf};
 
-use emergent_firmware::board::couplings::reference_config;
+use emergent_firmware::board::reference_couplings::reference_config;
 use emergent_firmware::life_state;
 use emergent_firmware::organism::coupling::Variable;
 use emergent_firmware::organism::spatial_memory::PLACE_CELLS;
@@ -16,6 +16,7 @@ use emergent_firmware::organism::spatial_memory::PLACE_CELLS;
 use crate::error::RigError;
 use crate::link::LinkError;
 use crate::link::native::NativeOrganism;
+use crate::signals::VARIABLES;
 
 /// A life-state blob to start a run from, and the file it came from (which
 /// an error names).
@@ -106,7 +107,7 @@ pub fn inspect(path: &Path) -> Result<LifeReport, RigError> {
             .into_iter()
             .map(|v| {
                 (
-                    format!("{v:?}").to_lowercase(),
+                    VARIABLES[v.index()].to_owned(),
                     life.physiology.get(v).to_num::<f64>(),
                 )
             })

@@ -37,14 +37,15 @@ mod run;
 use std::time::Instant;
 
 use emergent_firmware::schema::BodySchema;
-use emergent_twin::world::{ActuatorCommand, GroundTruth, PlanarPose, StationPhase, World};
+use emergent_twin::world::dock_outline::docked_pose;
+use emergent_twin::world::{ActuatorCommand, GroundTruth, StationPhase, World};
 
 use crate::body_adapter::{ACTUATORS, BodyAdapter, SENSORS};
 use crate::error::RigError;
 use crate::life::StartingLife;
 use crate::link::serial::SerialStats;
 use crate::link::{Boot, Introspection, Link, LinkError};
-use crate::scenario::{RescuePolicy, Scenario, derive_seed};
+use crate::scenario::{RescuePolicy, Scenario, scenario_stream_seed};
 use crate::signals::{Event, EventKind, MemoryFigures, StationState, TickRecord, Truth};
 use perturbations::{Schedule, apply, describe};
 use power::Power;
@@ -131,7 +132,7 @@ impl<'a> Lockstep<'a> {
         let wiring = scenario.wiring::<SENSORS, ACTUATORS>()?;
         let world = World::new(
             scenario.world.clone(),
-            derive_seed(scenario.run.seed, "twin"),
+            scenario_stream_seed(scenario.run.seed, "twin"),
         )?;
         let adapter = BodyAdapter::new(world.channels(), &config.schema, &wiring)?;
         let boot = link.configure(&config)?;
@@ -345,7 +346,8 @@ impl<'a> Lockstep<'a> {
         };
         let how = match self.scenario.rescue {
             RescuePolicy::Caretaker { after_s } if dark_s >= after_s => {
-                self.world.teleport_robot(docked_pose(&self.world))?;
+                self.world
+                    .teleport_robot(docked_pose(&self.world.config().dock.pose))?;
                 "caretaker put the robot on the dock"
             }
             RescuePolicy::BatterySwap { after_s } if dark_s >= after_s => {
@@ -420,12 +422,6 @@ impl Edges {
         self.contact = truth.circuit_closed;
         self.colliding = colliding;
     }
-}
-
-/// The pose a caretaker leaves the robot in: seated in the dock, facing in.
-fn docked_pose(world: &World) -> PlanarPose {
-    let d = world.config().dock.pose;
-    PlanarPose::new(d.x_m, d.y_m, d.yaw_deg + 180.0)
 }
 
 fn station_state(phase: StationPhase) -> StationState {
