@@ -5,8 +5,8 @@
 //!
 //! `cargo run -p emergent-fuzz-harness --example seed_corpus`
 
-use emergent_firmware::board::reference_couplings::reference_config;
 use emergent_firmware::board::reference::{ACTUATORS as A, SENSORS as S};
+use emergent_firmware::board::reference_couplings::reference_config;
 use emergent_firmware::frame::SensorFrame;
 use emergent_firmware::life_state::{self, HEADER_LEN};
 use emergent_firmware::organism::health::MemoryHealth;

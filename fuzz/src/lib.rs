@@ -19,8 +19,8 @@
 //! the fuzzer reaches the decoders behind the checks.
 
 use embedded_storage::nor_flash::{ErrorType, NorFlashErrorKind, ReadNorFlash};
-use emergent_firmware::board::reference_couplings::reference_config;
 use emergent_firmware::board::reference::{ACTUATORS, SENSORS};
+use emergent_firmware::board::reference_couplings::reference_config;
 use emergent_firmware::frame::SensorFrame;
 use emergent_firmware::life_state::{self, HEADER_LEN, Header};
 use emergent_firmware::organism::{DEFAULT_CAPACITY, Organism, OrganismConfig};
