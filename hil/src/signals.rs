@@ -86,9 +86,9 @@ pub struct TickRecord {
     /// The action frame it answered (empty while unpowered).
     pub actions: Vec<i16>,
     /// Physiology, in [`VARIABLES`] order.
-    pub physiology: [f32; 7],
+    pub physiology: [f32; VARIABLES.len()],
     /// Drives, in [`VARIABLES`] order.
-    pub drives: [f32; 7],
+    pub drives: [f32; VARIABLES.len()],
     /// The noise scale of the tick.
     pub fuzz: f32,
     /// Ground truth.

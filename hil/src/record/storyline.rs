@@ -334,7 +334,7 @@ fn quantile(values: &mut [f64], q: f64) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::signals::Truth;
+    use crate::signals::{Truth, VARIABLES};
 
     const HZ: u32 = 20;
 
@@ -363,14 +363,14 @@ mod tests {
             for k in 0..ticks {
                 let sim_s = f64::from(self.tick) / f64::from(HZ);
                 let (truth, energy_drive) = make(sim_s);
-                let mut drives = [0.0; 7];
+                let mut drives = [0.0; VARIABLES.len()];
                 drives[0] = energy_drive;
                 let r = TickRecord {
                     tick: self.tick,
                     sim_s,
                     sensors: Vec::new(),
                     actions: Vec::new(),
-                    physiology: [0.5; 7],
+                    physiology: [0.5; VARIABLES.len()],
                     drives,
                     fuzz: 0.0,
                     truth,

@@ -23,7 +23,7 @@ use serde::{Deserialize, Serialize};
 
 use super::RecordError;
 use super::storyline::{Storyline, StorylineTracker};
-use crate::signals::{Event, EventKind, MemoryFigures, TickRecord};
+use crate::signals::{Event, EventKind, MemoryFigures, TickRecord, VARIABLES};
 
 /// Charge current above which the robot counts as charging: above pin
 /// leakage and sensor noise, far below any real charge current.
@@ -432,7 +432,7 @@ pub struct SummaryBuilder {
     distance_m: f64,
     last_xy_m: Option<(f64, f64)>,
     visits: VisitGrid,
-    physiology: [Welford; 7],
+    physiology: [Welford; VARIABLES.len()],
     tick_ns: LogHistogram,
     storyline: StorylineTracker,
     memory: Option<MemoryFigures>,
@@ -462,7 +462,7 @@ impl SummaryBuilder {
             distance_m: 0.0,
             last_xy_m: None,
             visits: VisitGrid::new(arena_m),
-            physiology: [Welford::default(); 7],
+            physiology: [Welford::default(); VARIABLES.len()],
             tick_ns: LogHistogram::new(),
             storyline: StorylineTracker::new(),
             memory: None,

@@ -252,7 +252,7 @@ impl Serialize for NamedCounts<'_> {
 struct Variables<'a> {
     tick: u32,
     sim_s: f64,
-    values: &'a [f32; 7],
+    values: &'a [f32; VARIABLES.len()],
 }
 
 impl Serialize for Variables<'_> {
