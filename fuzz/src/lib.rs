@@ -108,12 +108,12 @@ pub fn snapshot_slots(data: &[u8]) {
     let layout = SnapshotLayout { base: 0, slot_len };
     let mut flash = Flash(vec![0xFF; 2 * slot_len as usize]);
     let (mode, rest) = data.split_first().unwrap_or((&0, &[]));
-    let config = reference_config::<S, A>(1).expect("the reference body builds");
+    let mut organism = lived();
     let half = rest.len() / 2;
     for (slot, part) in [&rest[..half], &rest[half..]].into_iter().enumerate() {
         let base = slot * slot_len as usize;
         let image = if mode >> slot & 1 == 1 {
-            sealed_blob(part, &config)
+            sealed_blob(part, organism.config())
         } else {
             part.to_vec()
         };
@@ -124,7 +124,6 @@ pub fn snapshot_slots(data: &[u8]) {
         let body = &body[..body.len().min(room)];
         flash.0[base + PAGE..base + PAGE + body.len()].copy_from_slice(body);
     }
-    let mut organism = lived();
     let before = organism.life().clone();
     if restore_latest(&mut organism, &mut flash, &layout).is_none() {
         assert!(
@@ -167,10 +166,7 @@ fn framed(data: &[u8]) -> Vec<u8> {
 }
 
 /// `body` behind a correct header for `config`'s body schema.
-fn sealed_blob<const NS: usize, const NA: usize>(
-    body: &[u8],
-    config: &OrganismConfig<NS, NA>,
-) -> Vec<u8> {
+fn sealed_blob(body: &[u8], config: &OrganismConfig<S, A>) -> Vec<u8> {
     let header = Header {
         version: life_state::VERSION,
         sequence: 1,

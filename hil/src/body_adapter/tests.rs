@@ -15,14 +15,7 @@ fn body() -> Body {
 /// The default twin's channels, without building its physics.
 fn twin_channels() -> Vec<ChannelInfo> {
     let cfg = WorldConfig::default();
-    let beams: Vec<String> = cfg
-        .dock
-        .lures
-        .beams
-        .iter()
-        .map(|b| b.name.clone())
-        .collect();
-    SensorSuite::new(&cfg.sensors.mounts, &beams, 1)
+    SensorSuite::new(&cfg.sensors.mounts, &cfg.dock.lures.beam_names(), 1)
         .channels()
         .to_vec()
 }

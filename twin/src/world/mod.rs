@@ -152,14 +152,7 @@ impl World {
         );
         let springs = DockSprings::new(&cfg.dock, &cfg.robot.pads);
         let power = PowerTrain::new(&cfg.power, &cfg.robot, cfg.arena.ambient_temp_c)?;
-        let beam_names: Vec<String> = cfg
-            .dock
-            .lures
-            .beams
-            .iter()
-            .map(|b| b.name.clone())
-            .collect();
-        let sensors = SensorSuite::new(&cfg.sensors.mounts, &beam_names, seed);
+        let sensors = SensorSuite::new(&cfg.sensors.mounts, &cfg.dock.lures.beam_names(), seed);
         Ok(Self {
             cfg,
             seed,

@@ -248,6 +248,13 @@ pub struct LureConfig {
     pub warmth_radius_m: f32,
 }
 
+impl LureConfig {
+    /// The beams' names, in order: what the sensor suite calls them.
+    pub fn beam_names(&self) -> Vec<String> {
+        self.beams.iter().map(|b| b.name.clone()).collect()
+    }
+}
+
 impl Default for LureConfig {
     fn default() -> Self {
         Self {
