@@ -16,6 +16,7 @@
 //!
 //! Invariant: nothing here flows back into the firmware.
 
+pub use emergent_station::StationState;
 use serde::{Deserialize, Serialize};
 
 /// Physiology variable names, indexed by the firmware's
@@ -30,19 +31,6 @@ pub const VARIABLES: [&str; emergent_firmware::organism::coupling::VARIABLES] = 
     "boredom",
     "social",
 ];
-
-/// The station's state as a number, for plots and predicates.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum StationState {
-    /// Waiting for a robot.
-    Idle = 0,
-    /// Charging.
-    Charging = 1,
-    /// Charge terminated.
-    Full = 2,
-    /// A protection tripped.
-    Fault = 3,
-}
 
 /// Ground truth of one tick: for observers only.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -65,7 +53,7 @@ pub struct Truth {
     pub charge_current_a: f32,
     /// Cell terminal voltage, volts.
     pub battery_v: f32,
-    /// The station controller's state.
+    /// The station controller's state (idle while mains is cut).
     pub station_state: StationState,
     /// Whether the robot's electronics are powered.
     pub powered: bool,

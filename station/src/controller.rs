@@ -57,17 +57,31 @@ pub struct StationInputs {
     pub temperature_dc: i16,
 }
 
-/// The state of the dock.
+/// The state of the dock. The discriminants are its code in records and
+/// plots (0 idle, 1 charging, 2 full, 3 fault).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum StationState {
     /// Output off, waiting for a battery; emits the attractor profile.
-    Idle,
+    Idle = 0,
     /// Output on, CC then CV.
-    Charging,
+    Charging = 1,
     /// Charge terminated, output off, battery still on the contacts.
-    Full,
+    Full = 2,
     /// A protection tripped; output off until the clearing rule is met.
-    Fault,
+    Fault = 3,
+}
+
+impl StationState {
+    /// Its lower-case name, as records and reports spell it.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Idle => "idle",
+            Self::Charging => "charging",
+            Self::Full => "full",
+            Self::Fault => "fault",
+        }
+    }
 }
 
 /// Sub-phase of CHARGING.

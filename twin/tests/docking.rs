@@ -3,8 +3,9 @@
 mod common;
 
 use common::{SUBSTEPS_PER_TICK, approach_pose, drive, drive_straight, world};
+use emergent_station::StationState;
 use emergent_twin::world::dock_outline::docked_pose;
-use emergent_twin::world::{PlanarPose, StationPhase, WorldConfig};
+use emergent_twin::world::{PlanarPose, WorldConfig};
 
 /// Pose of a robot facing straight into the dock with its centre at `x_m` along
 /// the dock axis (0 = fully docked), `y_m` across it.
@@ -126,7 +127,11 @@ fn a_seated_robot_with_its_motors_off_stays_on_the_pins_for_ten_minutes_and_char
             );
         }
         let end = w.ground_truth();
-        assert_eq!(end.station, StationPhase::Charging, "{how} at {hz} Hz");
+        assert_eq!(
+            end.station,
+            Some(StationState::Charging),
+            "{how} at {hz} Hz"
+        );
         assert!(
             end.soc > start.soc + 0.03,
             "{how} at {hz} Hz: SoC {} → {} in 10 min",
@@ -323,7 +328,7 @@ fn charging_current_flows_only_while_the_pins_make_contact() {
     w.step(SUBSTEPS_PER_TICK * 3);
     let t = w.ground_truth();
     assert!(t.circuit_closed, "did not dock: {:?}", t.pins);
-    assert_eq!(t.station, StationPhase::Charging);
+    assert_eq!(t.station, Some(StationState::Charging));
     assert!(
         t.charge_current_a > 0.1,
         "charge current {}",
@@ -361,7 +366,7 @@ fn cutting_station_power_stops_charging_and_blocking_the_dock_prevents_contact()
     w.step(SUBSTEPS_PER_TICK * 3);
     let t = w.ground_truth();
     assert!(t.circuit_closed);
-    assert_eq!(t.station, StationPhase::Unpowered);
+    assert_eq!(t.station, None);
     assert_eq!(t.charge_current_a, 0.0);
 
     let mut w = world(cfg.clone(), 9);

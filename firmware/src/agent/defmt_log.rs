@@ -24,7 +24,7 @@ use core::cell::RefCell;
 use critical_section::{Mutex, RestoreState};
 use embedded_io::{Read, ReadReady, Write};
 
-use super::{Agent, AgentError, CapturedFrame, CapturedFrames, Event, TickCostMeter};
+use super::{Agent, AgentError, CapturedFrame, CapturedFrames, Remark, ServeHooks, TickCostMeter};
 use crate::wire;
 
 /// Frames that can wait between two polls: the boot line and a few
@@ -86,23 +86,46 @@ fn take_captured() -> Option<CapturedFrame> {
     critical_section::with(|cs| CAPTURE.borrow_ref_mut(cs).frames.take())
 }
 
-/// Sends every captured frame, first saying how many were dropped.
-fn forward_captured<const S: usize, const A: usize, const C: usize>(
-    agent: &mut Agent<'_, S, A, C>,
-    io: &mut impl Write,
-) {
-    let dropped = critical_section::with(|cs| CAPTURE.borrow_ref_mut(cs).frames.take_dropped());
-    if dropped > 0 {
-        defmt::warn!("{=u32} log frames dropped", dropped);
+/// The board images' hooks: remarks go to defmt, captured frames are
+/// forwarded between polls, and nothing stops the loop (the boards' ports
+/// cannot fail).
+struct DefmtHooks;
+
+impl<IO: Write> ServeHooks<IO> for DefmtHooks {
+    fn remark(&mut self, remark: Remark) {
+        match remark {
+            Remark::BadFrame { so_far, .. } => {
+                defmt::warn!("bad frame dropped ({=u32} so far)", so_far)
+            }
+            Remark::Refused(code) => defmt::warn!("refused a message: {}", code),
+            Remark::Unencodable => defmt::error!("an answer did not encode"),
+        }
     }
-    while let Some(frame) = take_captured() {
-        // A port that fails fails the next answer too; the host sees that.
-        let _ = agent.send_defmt(io, &frame);
+
+    /// Sends every captured frame, first saying how many were dropped.
+    fn between_polls<const S: usize, const A: usize, const C: usize>(
+        &mut self,
+        agent: &mut Agent<'_, S, A, C>,
+        io: &mut IO,
+    ) -> bool {
+        let dropped = critical_section::with(|cs| CAPTURE.borrow_ref_mut(cs).frames.take_dropped());
+        if dropped > 0 {
+            defmt::warn!("{=u32} log frames dropped", dropped);
+        }
+        while let Some(frame) = take_captured() {
+            // A port that fails fails the next answer too; the host sees that.
+            let _ = agent.send_defmt(io, &frame);
+        }
+        true
+    }
+
+    fn gives_up_on(&mut self, _: &AgentError) -> bool {
+        false
     }
 }
 
-/// A board image's main loop: says it is up, announces the board, and
-/// serves the link forever, saying in defmt what went wrong in a poll and
+/// A board image's main loop: says it is up and serves the link forever
+/// ([`Agent::serve`]), saying in defmt what went wrong in a poll and
 /// forwarding the captured frames after it.
 pub fn serve<IO, const S: usize, const A: usize, const C: usize>(
     agent: &mut Agent<'_, S, A, C>,
@@ -113,23 +136,9 @@ where
     IO: Read + ReadReady + Write,
 {
     defmt::info!("board agent up: protocol {=u16}", wire::PROTOCOL_VERSION);
-    // A host that opens the port later asks for the hello; this one is for
-    // a host already listening (a reset during a run).
-    let _ = agent.announce(io, meter);
     loop {
-        match agent.poll(io, meter) {
-            Ok(Event::BadFrame(_)) => {
-                defmt::warn!(
-                    "bad frame dropped ({=u32} so far)",
-                    agent.stats().bad_frames
-                );
-            }
-            Ok(Event::Refused(code)) => defmt::warn!("refused a message: {}", code),
-            // Only a build whose body exceeds the wire maxima gets here.
-            Err(AgentError::Encode(_)) => defmt::error!("an answer did not encode"),
-            // The boards' ports cannot fail; the next poll goes on.
-            Ok(_) | Err(_) => {}
-        }
-        forward_captured(agent, io);
+        // With these hooks `serve` never returns; the loop says so to the
+        // type checker.
+        let _ = agent.serve(io, meter, &mut DefmtHooks);
     }
 }

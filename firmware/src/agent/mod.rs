@@ -50,11 +50,13 @@ pub mod captured_frames;
 #[cfg(feature = "defmt")]
 pub mod defmt_log;
 pub mod frame_accumulator;
+pub mod serve;
 pub mod tick_cost;
 pub mod transfer;
 
 pub use captured_frames::{CapturedFrame, CapturedFrames};
 pub use frame_accumulator::{Accumulated, FrameAccumulator};
+pub use serve::{Remark, ServeHooks};
 pub use tick_cost::{CounterMeter, NoTickCost, TickCostMeter};
 pub use transfer::{Transfer, TransferRefusal, TransferStep};
 

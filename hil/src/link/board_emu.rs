@@ -18,7 +18,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::thread::JoinHandle;
 
-use emergent_firmware::agent::{Agent, AgentError, Event, NoTickCost};
+use emergent_firmware::agent::{Agent, AgentError, NoTickCost, Remark, ServeHooks};
 use emergent_firmware::{life_state, wire};
 
 use super::native::{CAPACITY, NativeOrganism};
@@ -118,6 +118,38 @@ pub enum BoardEmuError {
     Spawn(#[source] std::io::Error),
 }
 
+/// The emulator's hooks: remarks go to the host's `log` facade, and the
+/// stop and reset flags end a power-on between polls.
+struct EmuHooks<'f> {
+    stop: &'f AtomicBool,
+    reset: &'f AtomicBool,
+    tolerate_no_peer: bool,
+}
+
+impl<IO> ServeHooks<IO> for EmuHooks<'_> {
+    fn remark(&mut self, remark: Remark) {
+        match remark {
+            Remark::BadFrame { error, so_far } => {
+                log::warn!("board emulator: bad frame dropped ({error:?}; {so_far} so far)")
+            }
+            Remark::Refused(code) => log::warn!("board emulator: refused a message: {code:?}"),
+            Remark::Unencodable => log::error!("board emulator: an answer did not encode"),
+        }
+    }
+
+    fn between_polls<const S: usize, const A: usize, const C: usize>(
+        &mut self,
+        _: &mut Agent<'_, S, A, C>,
+        _: &mut IO,
+    ) -> bool {
+        !self.stop.load(Ordering::Relaxed) && !self.reset.load(Ordering::Relaxed)
+    }
+
+    fn gives_up_on(&mut self, error: &AgentError) -> bool {
+        !(self.tolerate_no_peer && matches!(error, AgentError::EndOfStream | AgentError::Read(_)))
+    }
+}
+
 /// Runs the agent on `port` until `stop` is set or the port fails. With
 /// `tolerate_no_peer`, read errors mean "no host yet" (a pty master whose
 /// other end is closed) and the board keeps waiting.
@@ -136,6 +168,11 @@ pub fn serve(
     };
     let mut snapshot = vec![0u8; life_state::max_blob_len(SENSORS, ACTUATORS, CAPACITY)];
     let mut meter = NoTickCost;
+    let mut hooks = EmuHooks {
+        stop,
+        reset,
+        tolerate_no_peer,
+    };
     while !stop.load(Ordering::Relaxed) {
         // A fresh organism and agent per power-on: nothing survives a reset.
         let mut organism: Box<NativeOrganism> = Box::new(NativeOrganism::new());
@@ -143,22 +180,8 @@ pub fn serve(
         reset.store(false, Ordering::Relaxed);
         log::info!("board emulator up: protocol {}", wire::PROTOCOL_VERSION);
         agent
-            .announce(&mut io, &meter)
+            .serve(&mut io, &mut meter, &mut hooks)
             .map_err(BoardEmuError::Port)?;
-        while !stop.load(Ordering::Relaxed) && !reset.load(Ordering::Relaxed) {
-            match agent.poll(&mut io, &mut meter) {
-                Ok(Event::BadFrame(e)) => log::warn!(
-                    "board emulator: bad frame dropped ({e:?}; {} so far)",
-                    agent.stats().bad_frames
-                ),
-                Ok(Event::Refused(code)) => {
-                    log::warn!("board emulator: refused a message: {code:?}")
-                }
-                Ok(_) => {}
-                Err(AgentError::EndOfStream | AgentError::Read(_)) if tolerate_no_peer => {}
-                Err(e) => return Err(BoardEmuError::Port(e)),
-            }
-        }
     }
     Ok(())
 }

@@ -38,7 +38,7 @@ use std::time::Instant;
 
 use emergent_firmware::schema::BodySchema;
 use emergent_twin::world::dock_outline::docked_pose;
-use emergent_twin::world::{ActuatorCommand, GroundTruth, StationPhase, World};
+use emergent_twin::world::{ActuatorCommand, GroundTruth, World};
 
 use crate::body_adapter::{ACTUATORS, BodyAdapter, SENSORS};
 use crate::error::RigError;
@@ -222,7 +222,7 @@ impl<'a> Lockstep<'a> {
                 pin_force_n: truth.pins.map(|p| p.force_n),
                 charge_current_a: truth.charge_current_a,
                 battery_v: truth.battery_v,
-                station_state: station_state(truth.station),
+                station_state: truth.station.unwrap_or(StationState::Idle),
                 powered: self.power.powered,
                 dock_distance_m: truth.dock_frame_position_m[0]
                     .hypot(truth.dock_frame_position_m[1]),
@@ -421,15 +421,6 @@ impl Edges {
         }
         self.contact = truth.circuit_closed;
         self.colliding = colliding;
-    }
-}
-
-fn station_state(phase: StationPhase) -> StationState {
-    match phase {
-        StationPhase::Idle | StationPhase::Unpowered => StationState::Idle,
-        StationPhase::Charging => StationState::Charging,
-        StationPhase::Full => StationState::Full,
-        StationPhase::Fault => StationState::Fault,
     }
 }
 

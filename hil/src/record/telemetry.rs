@@ -45,7 +45,7 @@ use serde::{Deserialize, Serialize, Serializer};
 use serde_json::json;
 
 use super::RecordError;
-use crate::signals::{Event, MemoryFigures, StationState, TickRecord, VARIABLES};
+use crate::signals::{Event, MemoryFigures, TickRecord, VARIABLES};
 
 /// What a run was: everything besides the ticks that a replay or a report
 /// needs, written as MCAP metadata.
@@ -325,15 +325,6 @@ struct FrameMsg<'a> {
     actions: &'a [i16],
 }
 
-fn station_name(s: StationState) -> &'static str {
-    match s {
-        StationState::Idle => "idle",
-        StationState::Charging => "charging",
-        StationState::Full => "full",
-        StationState::Fault => "fault",
-    }
-}
-
 /// Names of the metadata records and their keys, shared by writer and reader.
 const META_SCENARIO: &str = "scenario";
 const META_RUN: &str = "run";
@@ -555,7 +546,7 @@ impl TelemetryWriter {
         let station = StationMsg {
             tick,
             sim_s,
-            state: station_name(t.station_state),
+            state: t.station_state.name(),
             state_code: t.station_state as u8,
         };
         sink.put(Topic::Station, tick, &station)?;

@@ -40,7 +40,6 @@ pub use dock_outline::DockOutline;
 pub use error::{ConfigError, WorldError};
 pub use pins::{Pad, PinState};
 pub use sensors::{ChannelInfo, SensorFrame, Unit};
-pub use station_port::StationPhase;
 pub use truth::GroundTruth;
 
 use crate::power_rail::RailEvent;
@@ -356,7 +355,7 @@ impl World {
             soft_stop_compression_m: self.springs.stop_compression_m,
             soft_stop_force_n: self.springs.stop_force_n,
             bumper_force_n: self.bumper_now_n,
-            station: p.station_phase(),
+            station: p.station_state(),
             dock_frame_position_m: [local.x, local.y],
             dock_relative_yaw_deg: rel,
             mcu_temp_c: p.mcu_temp_c,

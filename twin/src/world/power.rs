@@ -21,9 +21,9 @@ use crate::power_rail::{Rail, RailEvent};
 
 use super::config::{PowerConfig, RobotConfig};
 use super::error::WorldError;
-use super::station_port::{StationPhase, StationPort};
+use super::station_port::StationPort;
 use crate::dock_circuit::{ChargerSource, ChargerStage, DockContact, charge_flow};
-use emergent_station::{StationConfig, StationInputs};
+use emergent_station::{StationConfig, StationInputs, StationState};
 
 /// One substep's electrical picture (ground truth and sensor source).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -227,8 +227,8 @@ impl PowerTrain {
         Ok(())
     }
 
-    /// The station's phase.
-    pub fn station_phase(&self) -> StationPhase {
-        self.station.phase()
+    /// The station's state; `None` while mains is cut.
+    pub fn station_state(&self) -> Option<StationState> {
+        self.station.state()
     }
 }

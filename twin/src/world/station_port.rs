@@ -16,21 +16,6 @@ use emergent_station::{
 
 use super::noise::Fnv1a64;
 
-/// The station controller's phase, plus mains-off.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum StationPhase {
-    /// Waiting for a battery to appear at the contacts.
-    Idle,
-    /// Power stage on, CC then CV.
-    Charging,
-    /// Terminated; waits for recharge threshold or removal.
-    Full,
-    /// Latched fault.
-    Fault,
-    /// Mains cut: nothing runs, nothing is emitted.
-    Unpowered,
-}
-
 /// What the dock emits right now, as physical levels.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Emission {
@@ -90,17 +75,9 @@ impl StationPort {
         self.powered
     }
 
-    /// Current phase.
-    pub fn phase(&self) -> StationPhase {
-        if !self.powered {
-            return StationPhase::Unpowered;
-        }
-        match self.station.state() {
-            StationState::Idle => StationPhase::Idle,
-            StationState::Charging => StationPhase::Charging,
-            StationState::Full => StationPhase::Full,
-            StationState::Fault => StationPhase::Fault,
-        }
+    /// The controller's state; `None` while mains is cut (nothing runs).
+    pub fn state(&self) -> Option<StationState> {
+        self.powered.then(|| self.station.state())
     }
 
     /// Power stage setpoint in force (off until the first step, and without mains).

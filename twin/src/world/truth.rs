@@ -10,7 +10,7 @@
 
 use super::config::PlanarPose;
 use super::pins::PinState;
-use super::station_port::StationPhase;
+use emergent_station::StationState;
 
 /// The world's true state after the last substep.
 #[derive(Debug, Clone, PartialEq)]
@@ -53,8 +53,8 @@ pub struct GroundTruth {
     pub soft_stop_force_n: f32,
     /// Force on the bumper arc in the last substep, newtons.
     pub bumper_force_n: f32,
-    /// The station controller's phase.
-    pub station: StationPhase,
+    /// The station controller's state; `None` while mains is cut.
+    pub station: Option<StationState>,
     /// Robot centre in the dock frame (x along the axis out of the mouth), metres.
     pub dock_frame_position_m: [f32; 2],
     /// Robot heading relative to facing straight into the dock, degrees.
