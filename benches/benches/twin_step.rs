@@ -54,11 +54,11 @@ fn docked() -> World {
     if let Err(e) = w.set_actuators(push) {
         panic!("{e}");
     }
-    w.step(240 * 5);
+    let _ = w.step(240 * 5);
     if let Err(e) = w.set_actuators(ActuatorCommand::default()) {
         panic!("{e}");
     }
-    w.step(240);
+    let _ = w.step(240);
     w
 }
 
@@ -69,7 +69,7 @@ fn real_time_factor(mut w: World, label: &str, wander_on: bool) {
         if wander_on {
             wander(&mut w, tick);
         }
-        w.step(SUBSTEPS_PER_PERIOD);
+        let _ = w.step(SUBSTEPS_PER_PERIOD);
         black_box(w.sense());
     }
     let wall_s = start.elapsed().as_secs_f64();
@@ -103,13 +103,13 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             tick = tick.wrapping_add(1);
             wander(&mut w, tick);
-            w.step(SUBSTEPS_PER_PERIOD);
+            let _ = w.step(SUBSTEPS_PER_PERIOD);
             black_box(w.sense().values.len())
         })
     });
 
     let mut w = world();
-    w.step(SUBSTEPS_PER_PERIOD);
+    let _ = w.step(SUBSTEPS_PER_PERIOD);
     c.bench_function("twin/sensor_frame", |b| {
         b.iter(|| black_box(w.sense().values.len()))
     });
@@ -117,7 +117,7 @@ fn bench(c: &mut Criterion) {
     let mut w = docked();
     c.bench_function("twin/control_period_docked", |b| {
         b.iter(|| {
-            w.step(SUBSTEPS_PER_PERIOD);
+            let _ = w.step(SUBSTEPS_PER_PERIOD);
             black_box(w.sense().values.len())
         })
     });

@@ -59,7 +59,7 @@ impl Bench {
 
     /// One tick; the actuator counts the link answered.
     fn step(&mut self) -> [i16; ACTUATORS] {
-        self.world.step(self.substeps);
+        let _ = self.world.step(self.substeps);
         let physical = self.world.sense().clone();
         self.adapter.present(&physical);
         let frame = self.adapter.sample(self.tick);

@@ -13,7 +13,7 @@ fn run(seed: u64, ticks: u32) -> (Vec<u64>, Vec<Vec<f32>>) {
     for tick in 0..ticks {
         let phase = tick as f32 * 0.05;
         drive(&mut w, 0.6 + 0.3 * phase.sin(), 0.6 - 0.3 * phase.cos());
-        w.step(SUBSTEPS_PER_TICK);
+        let _ = w.step(SUBSTEPS_PER_TICK);
         frames.push(w.sense().values.clone());
         if tick == 40 {
             let added = w.add_obstacle(ObstacleConfig {
@@ -56,7 +56,7 @@ fn a_different_seed_gives_different_noise_but_the_same_mechanics() {
     assert_ne!(a.state_hash(), b.state_hash());
     for w in [&mut a, &mut b] {
         drive(w, 0.5, 0.5);
-        w.step(SUBSTEPS_PER_TICK * 20);
+        let _ = w.step(SUBSTEPS_PER_TICK * 20);
     }
     assert_eq!(a.ground_truth().pose, b.ground_truth().pose);
     let fa = a.sense().values.clone();
@@ -80,9 +80,9 @@ fn the_hash_changes_as_the_world_moves() {
     let mut w = world(WorldConfig::default(), 3);
     drive(&mut w, 0.5, 0.5);
     let h0 = w.state_hash();
-    w.step(1);
+    let _ = w.step(1);
     let h1 = w.state_hash();
-    w.step(1);
+    let _ = w.step(1);
     assert_ne!(h0, h1);
     assert_ne!(h1, w.state_hash());
 }

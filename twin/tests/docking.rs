@@ -36,7 +36,7 @@ fn a_robot_driven_into_the_mouth_off_axis_and_off_centre_ends_on_both_pins() {
             if let Err(e) = w.teleport_robot(start) {
                 panic!("{e}");
             }
-            w.step(SUBSTEPS_PER_TICK * 3);
+            let _ = w.step(SUBSTEPS_PER_TICK * 3);
             let t = drive_straight(&mut w, 0.2, 8.0, 1.0);
             let ok = t.circuit_closed && t.pins.iter().all(|p| p.electrical);
             if !ok {
@@ -67,7 +67,7 @@ fn a_docked_robot_stays_on_the_pins_when_its_motors_stop() {
     }
     drive_straight(&mut w, 0.2, 6.0, 1.0);
     drive(&mut w, 0.0, 0.0);
-    w.step(240 * 3);
+    let _ = w.step(240 * 3);
     let t = w.ground_truth();
     assert!(t.circuit_closed, "lost contact at rest: {:?}", t.pins);
     // It climbed the ramp: its body stands on the raised pocket floor.
@@ -114,7 +114,7 @@ fn a_seated_robot_with_its_motors_off_stays_on_the_pins_for_ten_minutes_and_char
         let start = w.ground_truth();
         let substeps = (hz * 600.0) as u32;
         for i in 0..substeps {
-            w.step(1);
+            let _ = w.step(1);
             let t = w.ground_truth();
             let held = t.circuit_closed && t.pins.iter().all(|p| band_n.contains(&p.force_n));
             assert!(
@@ -156,12 +156,12 @@ fn a_docked_robot_that_reverses_both_motors_leaves_the_dock() {
     let t = drive_straight(&mut w, 0.2, 5.0, 1.0);
     assert!(t.circuit_closed, "did not dock: {:?}", t.pins);
     drive(&mut w, 0.0, 0.0);
-    w.step(240);
+    let _ = w.step(240);
     assert!(w.ground_truth().circuit_closed, "lost contact at rest");
     drive(&mut w, -0.4, -0.4);
     let mut broke_s = None;
     for i in 0..240 * 10 {
-        w.step(1);
+        let _ = w.step(1);
         if broke_s.is_none() && !w.ground_truth().circuit_closed {
             broke_s = Some((i + 1) as f32 / 240.0);
         }
@@ -198,7 +198,7 @@ fn a_gentle_push_centres_an_off_centre_robot_in_the_pocket() {
             panic!("{e}");
         }
         drive(&mut w, 0.5, 0.5);
-        w.step(240 * 3);
+        let _ = w.step(240 * 3);
         let t = w.ground_truth();
         assert!(
             t.dock_frame_position_m[1].abs() < 0.002,
@@ -231,7 +231,7 @@ fn pins_touch_only_with_compression_and_conduct_only_beyond_the_minimum() {
         if let Err(e) = w.teleport_robot(on_axis(&cfg, x, 0.0)) {
             panic!("{e}");
         }
-        w.step(1);
+        let _ = w.step(1);
         let t = w.ground_truth();
         for p in &t.pins {
             assert_eq!(
@@ -282,7 +282,7 @@ fn contact_resistance_falls_as_the_pins_compress() {
         if let Err(e) = w.teleport_robot(on_axis(&cfg, x, 0.0)) {
             panic!("{e}");
         }
-        w.step(1);
+        let _ = w.step(1);
         let t = w.ground_truth();
         let p = t.pins[0];
         assert!(p.electrical, "not electrical at x={x}: {p:?}");
@@ -314,7 +314,7 @@ fn charging_current_flows_only_while_the_pins_make_contact() {
         panic!("{e}");
     }
     for _ in 0..60 {
-        w.step(SUBSTEPS_PER_TICK);
+        let _ = w.step(SUBSTEPS_PER_TICK);
         let t = w.ground_truth();
         assert!(!t.circuit_closed);
         assert_eq!(t.charge_current_a, 0.0);
@@ -325,7 +325,7 @@ fn charging_current_flows_only_while_the_pins_make_contact() {
     drive_straight(&mut w, 0.2, 5.0, 1.0);
     // Stop pushing: stalled motors would draw more than the charger gives.
     drive(&mut w, 0.0, 0.0);
-    w.step(SUBSTEPS_PER_TICK * 3);
+    let _ = w.step(SUBSTEPS_PER_TICK * 3);
     let t = w.ground_truth();
     assert!(t.circuit_closed, "did not dock: {:?}", t.pins);
     assert_eq!(t.station, Some(StationState::Charging));
@@ -345,7 +345,7 @@ fn charging_current_flows_only_while_the_pins_make_contact() {
         panic!("{e}");
     }
     drive(&mut w, 0.0, 0.0);
-    w.step(1);
+    let _ = w.step(1);
     let t = w.ground_truth();
     assert!(!t.circuit_closed);
     assert_eq!(t.charge_current_a, 0.0);
@@ -363,7 +363,7 @@ fn cutting_station_power_stops_charging_and_blocking_the_dock_prevents_contact()
     let t = drive_straight(&mut w, 0.2, 5.0, 1.0);
     assert!(t.charge_current_a > 0.1);
     w.set_station_power(false);
-    w.step(SUBSTEPS_PER_TICK * 3);
+    let _ = w.step(SUBSTEPS_PER_TICK * 3);
     let t = w.ground_truth();
     assert!(t.circuit_closed);
     assert_eq!(t.station, None);
@@ -396,9 +396,9 @@ fn a_gentle_push_into_the_dock_is_not_a_bump_but_driving_into_a_wall_is() {
     assert!(t.circuit_closed);
     // Ease off to a gentle push and let the switch settle.
     drive(&mut w, 0.2, 0.2);
-    w.step(60);
+    let _ = w.step(60);
     w.sense();
-    w.step(SUBSTEPS_PER_TICK);
+    let _ = w.step(SUBSTEPS_PER_TICK);
     assert_eq!(w.sense().values.len(), w.channels().len());
     assert_eq!(
         w.reading("bumper"),
@@ -412,9 +412,9 @@ fn a_gentle_push_into_the_dock_is_not_a_bump_but_driving_into_a_wall_is() {
         panic!("{e}");
     }
     drive(&mut w, 1.0, 1.0);
-    w.step(240 * 3);
+    let _ = w.step(240 * 3);
     w.sense();
-    w.step(SUBSTEPS_PER_TICK);
+    let _ = w.step(SUBSTEPS_PER_TICK);
     w.sense();
     assert_eq!(
         w.reading("bumper"),

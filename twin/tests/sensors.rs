@@ -20,7 +20,7 @@ fn place(w: &mut World, pose: PlanarPose) {
     if let Err(e) = w.teleport_robot(pose) {
         panic!("{e}");
     }
-    w.step(SUBSTEPS_PER_TICK * 4);
+    let _ = w.step(SUBSTEPS_PER_TICK * 4);
     w.sense();
 }
 
@@ -85,7 +85,7 @@ fn tof_noise_grows_with_range_and_out_of_range_reads_max() {
     let spread = |w: &mut World| {
         let xs: Vec<f32> = (0..200)
             .map(|_| {
-                w.step(1);
+                let _ = w.step(1);
                 w.sense().values[0]
             })
             .collect();
@@ -139,7 +139,7 @@ fn rssi_shadowing_is_spatially_correlated_and_fading_averages_out() {
         place(w, PlanarPose::new(dock.x_m + x, dock.y_m, 180.0));
         (0..400)
             .map(|_| {
-                w.step(1);
+                let _ = w.step(1);
                 w.sense();
                 reading(w, "rssi")
             })
@@ -473,7 +473,7 @@ fn an_imu_at_rest_reads_gravity_and_a_turning_robot_reads_its_yaw_rate() {
     let g = cfg.physics.gravity_m_s2;
     let mut w = world(cfg, 1);
     place(&mut w, PlanarPose::new(0.5, 0.0, 30.0));
-    w.step(SUBSTEPS_PER_TICK);
+    let _ = w.step(SUBSTEPS_PER_TICK);
     w.sense();
     let (ax, ay, az) = (
         reading(&w, "imu.ax"),
@@ -485,7 +485,7 @@ fn an_imu_at_rest_reads_gravity_and_a_turning_robot_reads_its_yaw_rate() {
     // The chassis sits a fraction of a degree off level on its wheels and caster.
     assert!(ax.abs() < 0.1 && ay.abs() < 0.1, "tilt: ax {ax}, ay {ay}");
     drive(&mut w, -0.6, 0.6);
-    w.step(240);
+    let _ = w.step(240);
     w.sense();
     let gz = reading(&w, "imu.gz");
     let truth = w.ground_truth().yaw_rate_rad_s;
@@ -507,7 +507,7 @@ fn power_monitor_current_reverses_sign_when_charging_and_temperature_rises_at_th
     place(&mut w, start);
     common::drive_straight(&mut w, 0.2, 5.0, 1.0);
     drive(&mut w, 0.0, 0.0);
-    w.step(240);
+    let _ = w.step(240);
     w.sense();
     assert!(w.ground_truth().circuit_closed);
     assert!(
@@ -536,7 +536,7 @@ fn the_microphone_hears_the_hum_near_the_dock_and_its_own_motors() {
     let far = reading(&w, "mic");
     assert!(near > far + 3.0, "hum near {near} vs far {far}");
     drive(&mut w, 0.8, 0.8);
-    w.step(SUBSTEPS_PER_TICK * 4);
+    let _ = w.step(SUBSTEPS_PER_TICK * 4);
     w.sense();
     assert!(reading(&w, "mic") > far + 3.0, "motors should be audible");
 }
@@ -547,7 +547,7 @@ fn every_default_channel_is_finite_and_named_once() {
     let mut w = world(WorldConfig::default(), 8);
     drive(&mut w, 0.7, 0.4);
     for _ in 0..60 {
-        w.step(SUBSTEPS_PER_TICK);
+        let _ = w.step(SUBSTEPS_PER_TICK);
         let f = w.sense();
         assert!(f.values.iter().all(|v| v.is_finite()), "{:?}", f.values);
     }

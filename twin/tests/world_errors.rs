@@ -73,7 +73,7 @@ fn duties_beyond_the_range_are_saturated() {
         led_level: 2.0,
     };
     assert!(w.set_actuators(cmd).is_ok());
-    w.step(24);
+    let _ = w.step(24);
     assert!(
         w.ground_truth().yaw_rate_rad_s < 0.0,
         "full right turn expected"

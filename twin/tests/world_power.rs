@@ -13,7 +13,7 @@ fn driving_drains_the_cell_faster_than_idling() {
     let mut busy = world(WorldConfig::default(), 1);
     drive(&mut busy, -0.8, 0.8);
     for w in [&mut idle, &mut busy] {
-        w.step(240 * 10);
+        let _ = w.step(240 * 10);
     }
     let (a, b) = (idle.ground_truth(), busy.ground_truth());
     assert!(b.soc < a.soc, "busy soc {} vs idle {}", b.soc, a.soc);
@@ -49,7 +49,7 @@ fn a_flat_cell_browns_out_the_robot_and_its_motors_coast() {
     );
     assert_eq!(t.brownouts, 1);
     assert!(!t.rail_on);
-    w.step(240);
+    let _ = w.step(240);
     let t = w.ground_truth();
     assert!(
         t.forward_speed_m_s.abs() < 0.01,
@@ -108,11 +108,11 @@ fn windows_go_dark_at_night() {
     if let Err(e) = w.teleport_robot(PlanarPose::new(0.0, 0.3, 90.0)) {
         panic!("{e}");
     }
-    w.step(SUBSTEPS_PER_TICK);
+    let _ = w.step(SUBSTEPS_PER_TICK);
     w.sense();
     let noon = w.reading("light_left").unwrap_or(0.0) + w.reading("light_right").unwrap_or(0.0);
     // Half a 240 s day later it is midnight.
-    w.step(240 * 120);
+    let _ = w.step(240 * 120);
     w.sense();
     let midnight = w.reading("light_left").unwrap_or(1.0) + w.reading("light_right").unwrap_or(1.0);
     assert!(noon > 10.0, "noon {noon}");

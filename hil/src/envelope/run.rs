@@ -141,7 +141,7 @@ pub fn run_approach(design: &DockDesign, a: &Approach) -> Result<ApproachResult,
     );
     let mut world = World::new(cfg, seed)?;
     world.teleport_robot(start)?;
-    world.step(SUBSTEPS_PER_TICK * SETTLE_TICKS);
+    let _ = world.step(SUBSTEPS_PER_TICK * SETTLE_TICKS);
     let substep_s = world.substep_s();
     let start_s = world.time_s();
     let success = &design.success;
@@ -185,7 +185,7 @@ pub fn run_approach(design: &DockDesign, a: &Approach) -> Result<ApproachResult,
     if captured_s.is_some() {
         world.set_actuators(ActuatorCommand::default())?;
         while rest_substeps < rest_hold_substeps {
-            world.step(1);
+            let _ = world.step(1);
             let t = world.ground_truth();
             if !(t.circuit_closed && t.pins.iter().all(|p| success.in_band(p.force_n))) {
                 break;

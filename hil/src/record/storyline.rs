@@ -116,7 +116,10 @@ pub struct StorylineTracker {
     stalled_ticks: u64,
     /// Powered seconds in each [`ALIVE_BIN_S`] of the run.
     alive_by_bin_s: Vec<f64>,
+    /// The last finite position and its time, `None` after a carry.
     last_xy_m: Option<(f64, f64, f64)>,
+    /// Distance driven, carries excluded, m.
+    distance_m: f64,
 }
 
 impl StorylineTracker {
@@ -171,13 +174,18 @@ impl StorylineTracker {
 
         self.seat(r, now, hungry);
 
-        let speed = match self.last_xy_m {
-            Some((px, py, ps)) if now > ps => {
-                (f64::from(t.x_m) - px).hypot(f64::from(t.y_m) - py) / (now - ps)
+        let (x, y) = (f64::from(t.x_m), f64::from(t.y_m));
+        let mut speed = f64::INFINITY;
+        if x.is_finite() && y.is_finite() {
+            if let Some((px, py, ps)) = self.last_xy_m {
+                let step_m = (x - px).hypot(y - py);
+                self.distance_m += step_m;
+                if now > ps {
+                    speed = step_m / (now - ps);
+                }
             }
-            _ => f64::INFINITY,
-        };
-        self.last_xy_m = Some((f64::from(t.x_m), f64::from(t.y_m), now));
+            self.last_xy_m = Some((x, y, now));
+        }
         if t.powered && self.seating.is_none() && speed.is_finite() {
             self.off_dock_ticks += 1;
             if speed < STALL_M_S {
@@ -252,6 +260,21 @@ impl StorylineTracker {
             halves.1 += alive * (1.0 - before) / 3_600.0;
         }
         halves
+    }
+
+    /// Ticks the robot was powered so far.
+    pub fn powered_ticks(&self) -> u64 {
+        self.powered_ticks
+    }
+
+    /// When the caretaker carried the robot back, simulated seconds.
+    pub fn rescue_times_s(&self) -> &[f64] {
+        &self.rescue_s
+    }
+
+    /// Distance the robot drove so far (a carry is not driving), m.
+    pub fn distance_m(&self) -> f64 {
+        self.distance_m
     }
 
     /// The figures of a run that covered `sim_s` seconds. A seating still

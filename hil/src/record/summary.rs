@@ -425,12 +425,7 @@ pub struct SummaryBuilder {
     final_soc: Option<f64>,
     collisions: u32,
     brownouts: u32,
-    rescues: u32,
-    rescues_by_hour: Vec<u32>,
-    powered_ticks: u64,
     first_brownout_s: Option<f64>,
-    distance_m: f64,
-    last_xy_m: Option<(f64, f64)>,
     visits: VisitGrid,
     physiology: [Welford; VARIABLES.len()],
     tick_ns: LogHistogram,
@@ -455,12 +450,7 @@ impl SummaryBuilder {
             final_soc: None,
             collisions: 0,
             brownouts: 0,
-            rescues: 0,
-            rescues_by_hour: Vec::new(),
-            powered_ticks: 0,
             first_brownout_s: None,
-            distance_m: 0.0,
-            last_xy_m: None,
             visits: VisitGrid::new(arena_m),
             physiology: [Welford::default(); VARIABLES.len()],
             tick_ns: LogHistogram::new(),
@@ -493,7 +483,6 @@ impl SummaryBuilder {
         }
 
         if t.powered {
-            self.powered_ticks += 1;
             // A link without introspection reports all zeros; the variance
             // then stays unknown rather than perfect.
             if r.physiology.iter().any(|v| *v != 0.0) {
@@ -502,7 +491,6 @@ impl SummaryBuilder {
                 }
             }
         }
-        let mut rescued = false;
         for e in events {
             match e.kind {
                 EventKind::Collision => self.collisions += 1,
@@ -510,26 +498,12 @@ impl SummaryBuilder {
                     self.brownouts += 1;
                     self.first_brownout_s.get_or_insert(r.sim_s);
                 }
-                EventKind::Rescue { .. } => {
-                    self.rescues += 1;
-                    rescued = true;
-                    let hour = (r.sim_s / HOUR_S).max(0.0) as usize;
-                    if self.rescues_by_hour.len() <= hour {
-                        self.rescues_by_hour.resize(hour + 1, 0);
-                    }
-                    self.rescues_by_hour[hour] += 1;
-                }
                 _ => {}
             }
         }
 
         let (x, y) = (f64::from(t.x_m), f64::from(t.y_m));
         if x.is_finite() && y.is_finite() {
-            // A caretaker's carry is not distance the robot drove.
-            if let (Some((px, py)), false) = (self.last_xy_m, rescued) {
-                self.distance_m += (x - px).hypot(y - py);
-            }
-            self.last_xy_m = Some((x, y));
             self.visits.visit(x, y);
         }
         self.tick_ns.record(tick_ns);
@@ -562,10 +536,20 @@ impl SummaryBuilder {
         };
         let wall_s = finite(wall_s).max(0.0);
         let hours = (sim_s / HOUR_S).ceil().max(1.0) as usize;
-        let mut rescues_by_hour = self.rescues_by_hour;
-        rescues_by_hour.resize(hours.max(rescues_by_hour.len()), 0);
-        let physiology_variance = (self.physiology[0].n > 1)
-            .then(|| self.physiology.iter().map(Welford::variance).sum::<f64>() / 7.0);
+        let rescue_times_s = self.storyline.rescue_times_s();
+        let mut rescues_by_hour = vec![0u32; hours];
+        for t in rescue_times_s {
+            let hour = (t / HOUR_S).max(0.0) as usize;
+            if rescues_by_hour.len() <= hour {
+                rescues_by_hour.resize(hour + 1, 0);
+            }
+            rescues_by_hour[hour] += 1;
+        }
+        let rescues = rescue_times_s.len() as u32;
+        let physiology_variance = (self.physiology[0].n > 1).then(|| {
+            self.physiology.iter().map(Welford::variance).sum::<f64>()
+                / self.physiology.len() as f64
+        });
         let real_time_factor = if wall_s > 0.0 {
             finite(sim_s / wall_s)
         } else {
@@ -586,11 +570,11 @@ impl SummaryBuilder {
             min_soc: self.min_soc.unwrap_or(0.0),
             final_soc: self.final_soc.unwrap_or(0.0),
             collisions: self.collisions,
-            distance_m: finite(self.distance_m),
+            distance_m: finite(self.storyline.distance_m()),
             brownouts: self.brownouts,
-            rescues: self.rescues,
+            rescues,
             rescues_by_hour,
-            alive_s: self.powered_ticks as f64 * dt_s,
+            alive_s: self.storyline.powered_ticks() as f64 * dt_s,
             first_brownout_s: self.first_brownout_s,
             coverage: self.visits.coverage(),
             visit_entropy: self.visits.entropy(),

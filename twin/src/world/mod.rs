@@ -80,7 +80,8 @@ pub struct StepReport {
 ///
 /// let mut world = World::new(WorldConfig::default(), 42)?;
 /// world.set_actuators(ActuatorCommand { left_duty: 0.5, right_duty: 0.5, led_level: 0.0 })?;
-/// world.step(8); // one 1/30 s control period at 240 Hz
+/// let report = world.step(8); // one 1/30 s control period at 240 Hz
+/// assert!(report.rail_on && report.brownouts == 0);
 /// let values = world.sense().values.len();
 /// assert_eq!(values, world.channels().len());
 /// let truth = world.ground_truth(); // for observers, never for the firmware
@@ -211,6 +212,8 @@ impl World {
     }
 
     /// Runs `substeps` physics substeps (the station controller steps with each).
+    #[must_use = "the report says whether the robot browned out or booted during the step; \
+                  `let _ =` says that only the state matters here"]
     pub fn step(&mut self, substeps: u32) -> StepReport {
         let mut report = StepReport::default();
         for _ in 0..substeps {

@@ -71,7 +71,7 @@ impl StraightDriver {
         for _ in 0..ticks {
             world.set_actuators(self.command(wheel_radius_m, &truth))?;
             for _ in 0..SUBSTEPS_PER_TICK {
-                world.step(1);
+                let _ = world.step(1);
                 truth = world.ground_truth();
                 if observe(&truth).is_break() {
                     return Ok(truth);
