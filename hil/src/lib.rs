@@ -27,6 +27,7 @@
 //! What it must not do: let anything but sensor frames reach the firmware.
 //! Ground truth goes to recordings and expectations only.
 
+pub mod atomic_file;
 pub mod backend;
 pub mod body_adapter;
 pub mod cli;

@@ -215,3 +215,78 @@ fn every_shipped_sweep_plans_and_each_of_its_runs_is_a_valid_scenario() {
         }
     }
 }
+
+/// A row as the sweep's table sees it: its outcome and, for a finished
+/// run, its summary without the wall-clock figures a rerun cannot repeat.
+fn deterministic(row: &Row) -> serde_json::Value {
+    fn strip(v: &mut serde_json::Value) {
+        if let serde_json::Value::Object(map) = v {
+            for wall in ["wall_s", "real_time_factor", "tick_ns"] {
+                map.remove(wall);
+            }
+            map.values_mut().for_each(strip);
+        }
+    }
+    let mut v = serde_json::to_value(row).expect("a row serialises");
+    strip(&mut v);
+    v
+}
+
+#[test]
+fn a_sweep_killed_at_seeded_points_resumes_to_the_table_of_an_uninterrupted_one() {
+    let (dir, _) = workspace("killed");
+    // Longer runs, so that the kills land inside them as well as between.
+    let path = dir.join("long.toml");
+    let text = std::fs::read_to_string(dir.join("test.toml")).expect("sweep file");
+    std::fs::write(&path, text.replace("duration_s = 20", "duration_s = 60")).expect("write");
+    let file = SweepFile::load(&path).expect("valid");
+    let whole = dir.join("whole");
+    let all = Shard::parse("1/1").expect("valid shard");
+    sweep::sweep(&file, &options(&whole, 2, all)).expect("the uninterrupted sweep runs");
+    let expected: Vec<_> = Row::read_all(&whole)
+        .expect("rows")
+        .iter()
+        .map(deterministic)
+        .collect();
+    assert_eq!(expected.len(), 12);
+
+    let killed = dir.join("killed");
+    let rig = || {
+        let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_rig"));
+        c.arg("sweep")
+            .arg(&path)
+            .arg("--out")
+            .arg(&killed)
+            .args(["--jobs", "2", "--quiet"])
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null());
+        c
+    };
+    // Seeded kill points: the same delays every run of this test.
+    let mut state = 0x9e37_79b9_u32;
+    let mut landed = 0;
+    for _ in 0..8 {
+        state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+        let delay_ms = 40 + u64::from(state >> 24);
+        let mut child = rig().spawn().expect("rig starts");
+        std::thread::sleep(std::time::Duration::from_millis(delay_ms));
+        if child.try_wait().expect("poll the child").is_none() {
+            child.kill().expect("SIGKILL");
+            landed += 1;
+        }
+        let _ = child.wait();
+    }
+    assert!(landed > 0, "every sweep finished before its kill");
+    let status = rig().status().expect("the resume runs");
+    assert!(
+        status.code().is_some(),
+        "the resume was not killed: {status}"
+    );
+    let resumed: Vec<_> = Row::read_all(&killed)
+        .expect("every row reads after the kills")
+        .iter()
+        .map(deterministic)
+        .collect();
+    assert_eq!(resumed, expected, "{landed} kills landed");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -249,7 +249,7 @@ pub fn run(
 
     let end = lockstep.finish()?;
     if let (Some(path), Some(blob)) = (&options.life, &end.life) {
-        std::fs::write(path, blob).map_err(|e| RigError::Output {
+        crate::atomic_file::write(path, blob).map_err(|e| RigError::Output {
             path: path.clone(),
             source: e,
         })?;

@@ -167,9 +167,7 @@ impl Row {
         let mut text =
             serde_json::to_string_pretty(self).map_err(|e| fail(std::io::Error::other(e)))?;
         text.push('\n');
-        let partial = path.with_extension("json.partial");
-        std::fs::write(&partial, text).map_err(fail)?;
-        std::fs::rename(&partial, &path).map_err(fail)
+        crate::atomic_file::write(&path, text.as_bytes()).map_err(fail)
     }
 
     /// Reads a row file.
