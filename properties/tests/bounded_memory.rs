@@ -16,6 +16,7 @@ use emergent_firmware::organism::contingency_memory::{
 };
 use emergent_firmware::organism::eligibility_traces::TRACE_LEN;
 use emergent_firmware::organism::spatial_memory::PLACE_CELLS;
+use emergent_firmware::organism::{DEFAULT_CAPACITY, Organism};
 use emergent_properties::{A, S, any_frames, config, frames, organism, restless_frame};
 use proptest::prelude::*;
 
@@ -210,12 +211,32 @@ fn nothing_grows_over_a_million_ticks() {
 }
 
 #[test]
-fn the_organism_state_with_1024_contingencies_fits_48_kib() {
+fn the_organism_state_at_the_shipped_capacity_fits_32_kib() {
     use std::io::Write;
-    let bytes = core::mem::size_of::<emergent_firmware::organism::Organism<16, 5, 1024>>();
+    let bytes = core::mem::size_of::<Organism<S, A, DEFAULT_CAPACITY>>();
     let _ = writeln!(
         std::io::stderr(),
-        "organism state (host, S = 16, A = 5, C = 1024): {bytes} bytes"
+        "organism state (host, S = {S}, A = {A}, C = {DEFAULT_CAPACITY}): {bytes} bytes"
     );
-    assert!(bytes <= 48 * 1024, "{bytes} bytes");
+    assert!(bytes <= 32 * 1024, "{bytes} bytes");
+}
+
+#[test]
+fn a_full_memory_saves_to_a_life_state_blob_of_at_most_16_kib() {
+    use std::io::Write;
+    let cfg = config(3);
+    let mut o = Box::new(organism::<DEFAULT_CAPACITY>(3));
+    let mut t = 0;
+    while o.life().memory.occupied() < DEFAULT_CAPACITY {
+        assert!(t < 1_000_000, "restless ticks did not fill the memory");
+        o.tick(&restless_frame(&cfg, t));
+        t += 1;
+    }
+    let mut blob = vec![0u8; life_state::max_blob_len(S, A, DEFAULT_CAPACITY)];
+    let bytes = life_state::encode(&*o, 1, &mut blob).expect("a full memory encodes");
+    let _ = writeln!(
+        std::io::stderr(),
+        "life-state blob, full memory of {DEFAULT_CAPACITY} after {t} ticks: {bytes} bytes"
+    );
+    assert!(bytes <= 16 * 1024, "{bytes} bytes");
 }

@@ -3,7 +3,7 @@
 //!
 //! What is measured, from outside the core: the memory a tick *writes*.
 //! The state is compared slot by slot before and after each tick, over
-//! hostile frames (extremes, alternation, noise) into a full 1024-entry
+//! hostile frames (extremes, alternation, noise) into a full
 //! contingency memory. A tick may write at most one set of the contingency
 //! memory (learning stores or strengthens one entry; WAYS bounds a set) and
 //! the entries its eligibility traces point at (crediting), and at most a
@@ -20,9 +20,9 @@
 
 use std::sync::OnceLock;
 
-use emergent_firmware::organism::Organism;
 use emergent_firmware::organism::contingency_memory::WAYS;
 use emergent_firmware::organism::eligibility_traces::TRACE_LEN;
+use emergent_firmware::organism::{DEFAULT_CAPACITY as C, Organism};
 use emergent_properties::{A, S, config, frames, hostile_frames, organism, restless_frame};
 use proptest::prelude::*;
 
@@ -31,15 +31,15 @@ const CONTINGENCY_WRITES: usize = WAYS + TRACE_LEN;
 /// Place cells a tick may write: the current cell and the previous one.
 const PLACE_CELL_WRITES: usize = 2;
 
-/// Restless ticks that fill all 1024 entries (measured: about 35,000).
+/// Restless ticks that fill every entry (the assertion below checks it).
 const FILLING_TICKS: u32 = 40_000;
 
 /// An organism whose memory a long restless life has filled, made once.
-fn full_organism() -> &'static Organism<S, A, 1024> {
-    static FULL: OnceLock<Box<Organism<S, A, 1024>>> = OnceLock::new();
+fn full_organism() -> &'static Organism<S, A, C> {
+    static FULL: OnceLock<Box<Organism<S, A, C>>> = OnceLock::new();
     FULL.get_or_init(|| {
         let cfg = config(1);
-        let mut o = Box::new(organism::<1024>(1));
+        let mut o = Box::new(organism::<C>(1));
         for t in 0..FILLING_TICKS {
             o.tick(&restless_frame(&cfg, t));
         }
@@ -53,7 +53,7 @@ proptest! {
     #[test]
     fn a_tick_writes_a_bounded_part_of_a_full_memory(raw in hostile_frames()) {
         let mut o = Box::new(full_organism().clone());
-        prop_assert_eq!(o.life().memory.occupied(), 1024, "the memory is full");
+        prop_assert_eq!(o.life().memory.occupied(), C, "the memory is full");
         let mut before = Box::new(o.life().clone());
         for mut f in frames(&raw) {
             f.tick += FILLING_TICKS;

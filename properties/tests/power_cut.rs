@@ -4,9 +4,9 @@
 //! nothing.
 //!
 //! Exhaustive at a small capacity (every byte, every operation, clean and
-//! torn edges), random offsets at the full 1024-entry capacity.
+//! torn edges), random offsets at the full shipped capacity.
 
-use emergent_firmware::organism::{Life, Organism};
+use emergent_firmware::organism::{DEFAULT_CAPACITY as C, Life, Organism};
 use emergent_firmware::snapshot::{Progress, SnapshotLayout, SnapshotWriter, restore_latest};
 use emergent_properties::{A, S, config, organism, plausible_frame};
 use emergent_twin::flash::{PowerCut, RobotFlash};
@@ -132,7 +132,7 @@ proptest! {
 }
 
 thread_local! {
-    static FULL: &'static Scene<1024> = Box::leak(Box::new(scene::<1024>(40960)));
+    static FULL: &'static Scene<C> = Box::leak(Box::new(scene::<C>(40960)));
     static FULL_BYTES: u64 = {
         let s = full_scene();
         let mut probe = s.flash.clone();
@@ -144,6 +144,6 @@ thread_local! {
     };
 }
 
-fn full_scene() -> &'static Scene<1024> {
+fn full_scene() -> &'static Scene<C> {
     FULL.with(|s| *s)
 }

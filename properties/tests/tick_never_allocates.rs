@@ -1,6 +1,6 @@
 //! Invariant: a firmware tick never allocates. A counting global allocator
 //! wraps the system one; after configuration, counts must not move over:
-//! - 5000 `Organism::tick`s at capacity 1024, with a whole life-state blob
+//! - 5000 `Organism::tick`s at the shipped capacity, with a whole life-state blob
 //!   encoded along the way (what a board's snapshot get does);
 //! - 5000 ticks of the rig's native backend (`NativeLink`, the host's
 //!   stand-in for a board: the organism, its introspection, and the
@@ -16,6 +16,7 @@
 //! allocates while it counts.
 
 use emergent_firmware::life_state;
+use emergent_firmware::organism::DEFAULT_CAPACITY;
 use emergent_hil::link::Link;
 use emergent_hil::link::native::NativeLink;
 use emergent_properties::{config, organism, plausible_frame};
@@ -65,8 +66,8 @@ fn allocations_during(f: impl FnOnce()) -> usize {
 fn organism_ticks() -> (usize, String) {
     let cfg = config(42);
     let frames: Vec<_> = (0..5000).map(|t| plausible_frame(&cfg, t)).collect();
-    let mut blob = vec![0u8; life_state::max_blob_len(16, 5, 1024)];
-    let mut o = Box::new(organism::<1024>(42));
+    let mut blob = vec![0u8; life_state::max_blob_len(16, 5, DEFAULT_CAPACITY)];
+    let mut o = Box::new(organism::<DEFAULT_CAPACITY>(42));
     let mut checksum = 0i64;
     let during = allocations_during(|| {
         for f in &frames {

@@ -295,12 +295,15 @@ const SENSOR_SPECS: [SensorSpec; SENSORS] = [
     ),
 ];
 
-/// Where a motor's AR(1) baseline settles with no noise: 45 % of full
+/// Where a motor's AR(1) baseline settles with no noise: 55 % of full
 /// duty, well above the gear motors' breakaway on the floor (at the former
 /// 12 % the robot spent most of its time stalled), so a sated robot wanders
-/// at a visible speed. At 35 % the noise (floor 0.3) left both wheels below
-/// breakaway in about an eighth of the robot's time (tuning seeds 1–3).
-pub const MOTOR_DRIFT: Fx = Fx::lit("0.45");
+/// at a visible speed, and the learned biases, which shift the baseline by
+/// up to about a third of full duty, seldom hold both wheels under
+/// breakaway. Tuning seeds 1–3, four hours, smooth shell: at noise floor
+/// 0.3, 45 % stalled 0.31 of the time off the dock and 55 % 0.28; at 0.4,
+/// 55 % stalled 0.19 and 65 % 0.24 (it drove into more walls).
+pub const MOTOR_DRIFT: Fx = Fx::lit("0.55");
 
 /// A drive motor: a full reversal takes 20 ticks (about 1 s at 20 Hz),
 /// which spares the gearbox and the battery the stall-current spike a step

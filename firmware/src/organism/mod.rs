@@ -62,8 +62,13 @@ use rng::Rng;
 use spatial_memory::{SpatialMemory, TdParams};
 use taxis::{MirrorPairs, Taxis};
 
-/// Default contingency capacity.
-pub const DEFAULT_CAPACITY: usize = 1024;
+/// The contingency capacity every board and the native link build with:
+/// 40 sets of 16 ways. At 640 a full memory's life-state blob fits the
+/// 16 KiB a flash snapshot slot may take (about 14.8 KB; 1024 entries took
+/// 22.4 KB), and on tuning seeds 1–3 (four hours) the organism docked
+/// itself, needed rescues and stalled as at 1024 (5 against 6 self-docks, 2
+/// against 3 rescues, stall 0.19 both).
+pub const DEFAULT_CAPACITY: usize = 640;
 
 /// Relief trends and the mean change are kept times this: a charging cell
 /// moves energy about one Q16.16 step per tick, and a slow mean's steps

@@ -156,8 +156,10 @@ impl OrganismParams {
         persistence: Fx::lit("0.97"),
         // Enough wander that a robot pressed on by its drift still turns,
         // and that a sated one crosses the room: at 0.12 it stalled 85 % of
-        // its time off the dock and never found the dock itself (seeds 1–3).
-        noise_floor: Fx::lit("0.3"),
+        // its time off the dock and never found the dock itself; with the
+        // smooth shell and a 0.55 drift, 0.2 / 0.3 / 0.4 / 0.5 stalled
+        // 0.63 / 0.28 / 0.19 / 0.17 of it (tuning seeds 1–3, four hours).
+        noise_floor: Fx::lit("0.5"),
         noise_ceiling: Fx::lit("0.8"),
         safety_recovery: Fx::lit("0.01"),
         fatigue_recovery: Fx::lit("0.002"),

@@ -41,7 +41,9 @@ pub struct RobotConfig {
     pub caster_offset_x_m: f32,
     /// Caster friction coefficient (a low-friction ball).
     pub caster_friction: f32,
-    /// Chassis shell friction coefficient.
+    /// Chassis shell friction coefficient. The default is a smooth shell
+    /// (0.05, PTFE-like, as a robot vacuum's bumper): a robot that meets a
+    /// wall at an angle slides along it instead of standing pressed on it.
     pub shell_friction: f32,
     /// Front bumper switch.
     pub bumper: BumperConfig,
@@ -68,7 +70,7 @@ impl Default for RobotConfig {
             caster_radius_m: 0.008,
             caster_offset_x_m: 0.05,
             caster_friction: 0.02,
-            shell_friction: 0.2,
+            shell_friction: 0.05,
             bumper: BumperConfig::default(),
             pads: PadConfig::default(),
             start: PlanarPose::new(0.6, 0.0, 180.0),
