@@ -545,7 +545,7 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
         life.physiology.update(&input, &d.physiology, &rates);
         let drives = Drives::of(&life.physiology, &p.bands, ab.flat_drives);
         let total = drives.total();
-        let improvement = if life.age > 0 {
+        let total_change = if life.age > 0 {
             life.previous_total_drive - total
         } else {
             ZERO
@@ -563,6 +563,7 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
             };
             *trend += (step - *trend) * d.trend_gain;
         }
+        let improvement = reward(total_change, life.previous_in_charge, &life.relief_trend, p);
 
         // 6. Place.
         let mut place = KeySum::default();
@@ -753,6 +754,24 @@ fn run_and_tumble(
     ONE - p.stay_quieting.clamp(ZERO, ONE) * up + p.tumble_gain.max(ZERO) * down * (ONE - up)
 }
 
+/// The reward of the last transition: the total drive's change, or, in
+/// the share [`OrganismParams::relief_reward`], the relief of the variable
+/// that was in charge (`in_charge` is its index + 1, 0 for none), scaled so
+/// that full relief is full credit.
+fn reward(total_change: Fx, in_charge: u8, trend: &[Fx; VARIABLES], p: &OrganismParams) -> Fx {
+    let w = p.relief_reward.clamp(ZERO, ONE);
+    if w == ZERO {
+        return total_change;
+    }
+    let relief = match usize::from(in_charge).checked_sub(1) {
+        Some(v) if v < VARIABLES => trend[v]
+            .saturating_div(p.trend_full_scale.max(Fx::DELTA))
+            .clamp(-ONE, ONE),
+        _ => ZERO,
+    };
+    (ONE - w) * total_change + w * relief * p.credit_full_scale
+}
+
 /// The count at the middle of `min..=max`.
 fn centre(min: i16, max: i16) -> i16 {
     ((i32::from(min) + i32::from(max)) / 2) as i16
@@ -904,6 +923,32 @@ pub(crate) mod tests {
         for c in last.counts {
             assert!((0..=310).contains(&c) && c > 50, "{:?}", last.counts);
         }
+    }
+
+    #[test]
+    fn the_reward_is_the_total_change_unless_a_share_comes_from_the_relief_in_charge() {
+        let mut p = OrganismParams::DEFAULT;
+        let mut trend = [ZERO; VARIABLES];
+        trend[0] = p.trend_full_scale * 2; // energy fully relieved, and then some
+        trend[2] = -p.trend_full_scale; // safety worsening
+        let change = Fx::lit("-0.08"); // a bump swamps the total
+        assert_eq!(
+            reward(change, 1, &trend, &p),
+            change,
+            "the default: the total"
+        );
+        p.relief_reward = ONE;
+        assert_eq!(reward(change, 1, &trend, &p), p.credit_full_scale);
+        assert_eq!(reward(change, 3, &trend, &p), -p.credit_full_scale);
+        assert_eq!(reward(change, 0, &trend, &p), ZERO, "nothing in charge");
+        assert_eq!(reward(change, 200, &trend, &p), ZERO, "a damaged index");
+        p.relief_reward = Fx::lit("0.5");
+        let half = reward(change, 1, &trend, &p);
+        let expected = change / 2 + p.credit_full_scale / 2;
+        assert!(
+            (half - expected).abs() <= Fx::DELTA * 2,
+            "{half} vs {expected}"
+        );
     }
 
     #[test]

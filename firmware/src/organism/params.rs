@@ -117,6 +117,14 @@ pub struct OrganismParams {
     /// Weight of the critic's value change in the TD error that credits
     /// contingencies, per unit of place value.
     pub critic_weight: Fx,
+    /// Share of the reward taken from the relief of the variable in charge
+    /// (its trend over [`OrganismParams::trend_full_scale`], times
+    /// [`OrganismParams::credit_full_scale`]) instead of the change of the
+    /// total drive. The total's change carries feeding at about 1/500 of
+    /// the per-tick noise of bumps, boredom and novelty; the filtered
+    /// relief of the need in charge carries nothing else. 0 (the default)
+    /// is the total's change alone.
+    pub relief_reward: Fx,
     /// Learning rate of the taxis actor.
     pub taxis_rate: Fx,
     /// Decay λ of the taxis actor's eligibility trace.
@@ -193,6 +201,7 @@ impl OrganismParams {
         tumble_gain: Fx::lit("3"),
         key_max_rate_hz: 20,
         critic_weight: Fx::lit("0.1"),
+        relief_reward: Fx::ZERO,
         taxis_rate: Fx::lit("0.02"),
         taxis_trace: Fx::lit("0.9"),
         // Biases add up in the AR(1) baseline to bias / (1 − ρ): 0.006 can
@@ -236,7 +245,7 @@ macro_rules! specs {
 }
 
 /// Every scalar parameter, with its range.
-pub const PARAMS: [ParamSpec; 32] = specs![
+pub const PARAMS: [ParamSpec; 33] = specs![
     persistence: FRACTION,
     noise_floor: FRACTION,
     noise_ceiling: FRACTION,
@@ -266,6 +275,7 @@ pub const PARAMS: [ParamSpec; 32] = specs![
     stay_quieting: FRACTION,
     tumble_gain: (Fx::ZERO, Fx::lit("4")),
     critic_weight: (Fx::ZERO, Fx::lit("100")),
+    relief_reward: FRACTION,
     taxis_rate: FRACTION,
     taxis_trace: FRACTION,
     taxis_max: FRACTION,

@@ -123,8 +123,9 @@ const TRANSFORM_MAX_LEN: usize = max(
     TAG + 2 * U8 + U32 + U16 + OCV_POINTS * I16 + I16 + FX,
 );
 const COUPLING_MAX_LEN: usize = TAG + TAG + TRANSFORM_MAX_LEN + FX + FX + U8 + FX;
-// bands, level time constants, 32 scalar numbers and two u8.
-const PARAMS_MAX_LEN: usize = 2 * VARIABLES * FX + VARIABLES * FX + 32 * FX + 2 * U8;
+// bands, level time constants, the scalar numbers and two u8.
+const PARAMS_MAX_LEN: usize =
+    2 * VARIABLES * FX + VARIABLES * FX + crate::organism::params::PARAMS.len() * FX + 2 * U8;
 // four switches, two channel masks, four switches.
 const ABLATIONS_MAX_LEN: usize = 4 * U8 + 2 * U32 + 4 * U8;
 

@@ -318,6 +318,7 @@ fn worst_config() -> OrganismConfig<S, A> {
         tumble_gain: low,
         key_max_rate_hz: u8::MAX,
         critic_weight: low,
+        relief_reward: low,
         taxis_rate: low,
         taxis_trace: low,
         taxis_max: low,
