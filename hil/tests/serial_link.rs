@@ -304,3 +304,62 @@ fn rig_run_on_the_board_emu_backend_passes_like_native() {
     assert_eq!(code, emergent_hil::exit::SUCCESS);
     assert_eq!(frames(&dir).len(), 200);
 }
+
+#[test]
+fn rig_board_emu_serves_a_second_host_after_the_first_goes_away() {
+    use std::io::BufRead;
+    if pty_pair().is_none() {
+        return;
+    }
+    let mut emu = std::process::Command::new(env!("CARGO_BIN_EXE_rig"))
+        .arg("board-emu")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("rig board-emu starts");
+    let mut first = String::new();
+    std::io::BufReader::new(emu.stdout.take().expect("stdout is piped"))
+        .read_line(&mut first)
+        .expect("it says where to connect");
+    let port = first
+        .split("--backend serial:")
+        .nth(1)
+        .and_then(|rest| rest.split('`').next())
+        .unwrap_or_else(|| panic!("no port in {first:?}"))
+        .to_string();
+    let s = root()
+        .join("scenarios/dock-approach.toml")
+        .display()
+        .to_string();
+    let run = |name: &str, backend: &str| {
+        let dir = out_dir(name);
+        let d = dir.display().to_string();
+        let args = [
+            "run",
+            &s,
+            "--out",
+            &d,
+            "--duration-s",
+            "5",
+            "--quiet",
+            "--backend",
+            backend,
+        ];
+        assert_eq!(rig(&args), emergent_hil::exit::SUCCESS, "{name}");
+        let summary = std::fs::read_to_string(dir.join("summary.json")).expect("summary");
+        let v: serde_json::Value = serde_json::from_str(&summary).expect("json");
+        v["state_hash"].as_str().expect("a hash").to_string()
+    };
+    let native = run("two-hosts-native", "native");
+    let serial = format!("serial:{port}");
+    let first_host = run("two-hosts-first", &serial);
+    assert!(
+        emu.try_wait().expect("poll").is_none(),
+        "the board stopped when its first host left"
+    );
+    let second_host = run("two-hosts-second", &serial);
+    let _ = emu.kill();
+    let _ = emu.wait();
+    assert_eq!(first_host, native);
+    assert_eq!(second_host, native, "the second host's run differs");
+}

@@ -145,8 +145,19 @@ impl<IO> ServeHooks<IO> for EmuHooks<'_> {
         !self.stop.load(Ordering::Relaxed) && !self.reset.load(Ordering::Relaxed)
     }
 
+    /// Waiting for a host, a port with no one at the other end fails
+    /// reads and writes alike (a pty master reads and writes EIO once its
+    /// host closes): the answer is lost, as on a board whose cable was
+    /// pulled, and the agent serves the next host.
     fn gives_up_on(&mut self, error: &AgentError) -> bool {
-        !(self.tolerate_no_peer && matches!(error, AgentError::EndOfStream | AgentError::Read(_)))
+        !(self.tolerate_no_peer
+            && matches!(
+                error,
+                AgentError::EndOfStream
+                    | AgentError::Read(_)
+                    | AgentError::Write(_)
+                    | AgentError::WriteZero
+            ))
     }
 }
 
