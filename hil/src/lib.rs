@@ -37,6 +37,7 @@ pub mod error;
 pub mod exit;
 pub mod expectation;
 pub mod flash;
+pub mod input_file;
 pub mod life;
 pub mod link;
 pub mod lockstep;

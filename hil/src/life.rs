@@ -14,6 +14,7 @@ use emergent_firmware::organism::coupling::Variable;
 use emergent_firmware::organism::spatial_memory::PLACE_CELLS;
 
 use crate::error::RigError;
+use crate::input_file;
 use crate::link::LinkError;
 use crate::link::native::NativeOrganism;
 use crate::signals::VARIABLES;
@@ -38,9 +39,11 @@ impl StartingLife {
         if !path.exists() {
             return Ok(None);
         }
-        let blob = std::fs::read(path).map_err(|source| RigError::Input {
-            path: path.to_path_buf(),
-            source,
+        let blob = input_file::read(path, input_file::BINARY_CAP_BYTES).map_err(|source| {
+            RigError::Input {
+                path: path.to_path_buf(),
+                source,
+            }
         })?;
         Ok(Some(Self {
             path: path.to_path_buf(),
@@ -78,10 +81,11 @@ pub struct LifeReport {
 /// [`RigError::Input`] if it cannot be read, [`RigError::Life`] if it does
 /// not restore.
 pub fn inspect(path: &Path) -> Result<LifeReport, RigError> {
-    let blob = std::fs::read(path).map_err(|e| RigError::Input {
-        path: path.to_path_buf(),
-        source: e,
-    })?;
+    let blob =
+        input_file::read(path, input_file::BINARY_CAP_BYTES).map_err(|e| RigError::Input {
+            path: path.to_path_buf(),
+            source: e,
+        })?;
     let damaged = |e| RigError::Life {
         path: path.to_path_buf(),
         source: LinkError::LifeState(e),

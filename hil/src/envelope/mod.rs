@@ -169,7 +169,7 @@ fn fraction((count, cells): (usize, usize)) -> f64 {
 /// # Errors
 /// [`EnvelopeError::Read`] or [`EnvelopeError::Design`].
 pub fn load(path: &Path) -> Result<DockDesign, EnvelopeError> {
-    let text = std::fs::read_to_string(path).map_err(|source| EnvelopeError::Read {
+    let text = crate::input_file::read_text(path).map_err(|source| EnvelopeError::Read {
         path: path.to_path_buf(),
         source,
     })?;

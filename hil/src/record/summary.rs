@@ -243,10 +243,12 @@ impl Summary {
 
     /// Reads a `summary.json`.
     pub fn read(path: &Path) -> Result<Summary, RecordError> {
-        let text = std::fs::read(path).map_err(|source| RecordError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = crate::input_file::read(path, crate::input_file::BINARY_CAP_BYTES).map_err(
+            |source| RecordError::Io {
+                path: path.to_path_buf(),
+                source,
+            },
+        )?;
         serde_json::from_slice(&text).map_err(|source| RecordError::Json {
             path: path.to_path_buf(),
             context: String::new(),

@@ -294,7 +294,7 @@ impl Scenario {
     /// [`Scenario::parse`].
     pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
         let origin = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+        let text = crate::input_file::read_text(path).map_err(|source| ScenarioError::Io {
             path: origin.clone(),
             source,
         })?;

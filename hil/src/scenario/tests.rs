@@ -612,6 +612,15 @@ fn an_unreadable_file_is_an_io_error_naming_the_path() {
 }
 
 #[test]
+fn an_endless_file_is_refused_at_the_size_cap_with_the_reason() {
+    let e = Scenario::load(Path::new("/dev/zero")).expect_err("refused");
+    let ScenarioError::Io { source, .. } = &e else {
+        panic!("{e:?}")
+    };
+    assert!(source.to_string().contains("larger than"), "{source}");
+}
+
+#[test]
 fn a_name_is_checked_before_it_reaches_file_names() {
     let e = error("[run]\nname = \"../up\"\nseed = 1\nduration_s = 1\n");
     assert!(e.to_string().contains("run.name"), "{e}");

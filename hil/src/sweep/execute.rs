@@ -65,10 +65,11 @@ struct Job<'a> {
 /// cannot be placed, or a row cannot be written. A run that fails is a
 /// failed row, not an error.
 pub fn sweep(sweep: &SweepFile, options: &SweepOptions) -> Result<SweepOutcome, SweepError> {
-    let base = std::fs::read_to_string(&sweep.scenario).map_err(|source| SweepError::Read {
-        path: sweep.scenario.clone(),
-        source,
-    })?;
+    let base =
+        crate::input_file::read_text(&sweep.scenario).map_err(|source| SweepError::Read {
+            path: sweep.scenario.clone(),
+            source,
+        })?;
     let runs = plan::plan(sweep, &base)?;
     let mine: Vec<&PlannedRun> = runs
         .iter()

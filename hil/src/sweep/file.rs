@@ -162,7 +162,7 @@ impl SweepFile {
     ///
     /// [`SweepError::Read`] or [`SweepError::Invalid`] naming the key.
     pub fn load(path: &Path) -> Result<SweepFile, SweepError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SweepError::Read {
+        let text = crate::input_file::read_text(path).map_err(|source| SweepError::Read {
             path: path.to_path_buf(),
             source,
         })?;

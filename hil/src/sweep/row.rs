@@ -172,10 +172,12 @@ impl Row {
 
     /// Reads a row file.
     pub fn read(path: &Path) -> Result<Row, SweepError> {
-        let bytes = std::fs::read(path).map_err(|source| SweepError::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let bytes = crate::input_file::read(path, crate::input_file::BINARY_CAP_BYTES).map_err(
+            |source| SweepError::Read {
+                path: path.to_path_buf(),
+                source,
+            },
+        )?;
         serde_json::from_slice(&bytes).map_err(|source| SweepError::BadRow {
             path: path.to_path_buf(),
             source,
