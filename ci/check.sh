@@ -17,6 +17,9 @@ cargo build -p emergent-qemu --release --target riscv32imc-unknown-none-elf
 echo "::: tests (the README's test command, with every external tool required)"
 RIG_REQUIRE_TOOLS=1 cargo test --workspace
 
+echo "::: ci/sweep/slurm.sh on a one-node Slurm cluster (with the rig the tests built)"
+RIG_REQUIRE_TOOLS=1 RIG=target/debug/rig ci/sweep/slurm-test.sh
+
 echo "::: firmware for the ESP32-C3 target (no std may leak in)"
 cargo build -p emergent-firmware -p emergent-station --release --target riscv32imc-unknown-none-elf
 

@@ -9,10 +9,16 @@ need=()
 command -v riscv64-unknown-elf-size >/dev/null || need+=(binutils-riscv64-unknown-elf)
 command -v qemu-system-riscv32 >/dev/null || need+=(qemu-system-misc)
 command -v socat >/dev/null || need+=(socat)
-if [ ${#need[@]} -gt 0 ]; then
+# A one-node Slurm cluster for ci/sweep/slurm-test.sh, without the dozens
+# of plugins Slurm recommends.
+lean=()
+command -v sbatch >/dev/null && command -v slurmctld >/dev/null && command -v slurmd >/dev/null || lean+=(slurm-wlm)
+command -v munged >/dev/null || lean+=(munge)
+if [ $((${#need[@]} + ${#lean[@]})) -gt 0 ]; then
   export DEBIAN_FRONTEND=noninteractive
   apt-get update -qq
-  apt-get install -y -qq "${need[@]}"
+  [ ${#need[@]} -eq 0 ] || apt-get install -y -qq "${need[@]}"
+  [ ${#lean[@]} -eq 0 ] || apt-get install -y -qq --no-install-recommends "${lean[@]}"
 fi
 
 # espflash turns the ESP32-C3 ELF into a flashable image (ci/esp32c3-image.sh)
