@@ -94,14 +94,16 @@ mkdir -p "$tmp/log" "$tmp/state" "$tmp/spool"
 
 # --- the sweep ---------------------------------------------------------------
 # hil/tests/sweep.rs's, less its broken condition and its history probe
-# (which doubles the time): 8 short runs.
+# (which doubles the time): 8 runs of 10 simulated minutes, a few seconds
+# each on an idle 2-core machine, so that shard 1 is still running when it
+# is requeued (at 20 s a shard is over in a fifth of a second).
 sweep=$tmp/sweep.toml
 cat >"$sweep" <<EOF
 [sweep]
 name = "slurm-test"
 scenario = "$root/scenarios/dock-approach.toml"
 seeds = [1, 2]
-duration_s = 20
+duration_s = 600
 conditions = ["full", "random-walk"]
 
 [sweep.set]
@@ -232,7 +234,7 @@ done
 rows_at_requeue=$rows
 
 # The merge job waits on the whole array (afterok), requeued task included.
-deadline=$((SECONDS + 150))
+deadline=$((SECONDS + 600))
 while :; do
   state=$(job_field "$merge" JobState)
   reason=$(job_field "$merge" Reason)
@@ -245,7 +247,7 @@ while :; do
   [ "$reason" != DependencyNeverSatisfied ] ||
     die "merge job $merge will never run: a shard failed; logs: $(tail -n 5 "$out"/logs/*.log 2>&1)"
   [ "$SECONDS" -lt "$deadline" ] ||
-    die "merge job $merge not done after 150 s ($state, $reason): $(squeue 2>&1)"
+    die "merge job $merge not done after 600 s ($state, $reason): $(squeue 2>&1)"
   sleep 0.2
 done
 [ -s "$out/report/table.csv" ] || die "the merge job completed but wrote no $out/report/table.csv"
