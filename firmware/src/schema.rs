@@ -160,9 +160,7 @@ impl SensorChannel {
     /// CRC-32 of this channel's canonical descriptor: how memory keys name a
     /// channel without using its index.
     pub fn descriptor_hash(&self) -> u32 {
-        let mut digest = crate::CRC32.digest();
-        canonical::feed(&mut digest, &self.canonical());
-        digest.finalize()
+        canonical::hash(&self.canonical())
     }
 
     /// Whether two channels are the same kind of sensor, bar the name.
@@ -186,6 +184,12 @@ impl ActuatorChannel {
             (self.energy_cost, self.fatigue_cost, self.drift),
         )
     }
+
+    /// CRC-32 of this channel's canonical descriptor: how the core orders
+    /// actuators (its noise draws) without using their indices.
+    pub fn descriptor_hash(&self) -> u32 {
+        canonical::hash(&self.canonical())
+    }
 }
 
 mod canonical {
@@ -198,5 +202,12 @@ mod canonical {
         if let Ok(bytes) = postcard::to_slice(value, &mut buf) {
             digest.update(bytes);
         }
+    }
+
+    /// CRC-32 of the postcard encoding of one descriptor.
+    pub fn hash(value: &impl Serialize) -> u32 {
+        let mut digest = crate::CRC32.digest();
+        feed(&mut digest, value);
+        digest.finalize()
     }
 }

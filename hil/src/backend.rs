@@ -12,6 +12,8 @@
 //! the link talks to; a comparator never runs anywhere but on the host.
 
 use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
 
 use crate::error::RigError;
 use crate::flash::{self, Chip};
@@ -21,7 +23,8 @@ use crate::link::board_log;
 use crate::link::budget::LinkBudget;
 use crate::link::native::NativeLink;
 use crate::link::qemu::{self, QemuLink};
-use crate::link::serial::{SerialLink, SerialOptions};
+use crate::link::faults::FaultyStream;
+use crate::link::serial::{self, ByteStream, SerialLink, SerialOptions};
 use crate::scenario::{Scenario, scenario_stream_seed};
 
 /// The baud rate of `serial:PORT` without `@BAUD`.
@@ -166,6 +169,28 @@ pub fn open_link(
         link,
         emulator: None,
     };
+    if scenario.faults.is_some() && !matches!(backend, Backend::BoardEmu | Backend::Serial { .. })
+    {
+        return Err(RigError::Backend(format!(
+            "the scenario's [faults] act on a serial line, and `{}` has none that the rig carries",
+            backend.label()
+        )));
+    }
+    // The port as the link sees it: through the scenario's faults, if any.
+    let line = |port: Box<dyn serialport::SerialPort>,
+                reset_button: Option<Arc<AtomicBool>>|
+     -> Result<Box<dyn ByteStream>, RigError> {
+        let port = serial::polled(port)?;
+        Ok(match scenario.faults {
+            Some(plan) => Box::new(FaultyStream::new(
+                port,
+                plan,
+                scenario_stream_seed(scenario.run.seed, "fault"),
+                reset_button,
+            )),
+            None => Box::new(port),
+        })
+    };
     Ok(match backend {
         Backend::Native => alone(native_link(scenario)?),
         Backend::BoardEmu => {
@@ -174,8 +199,9 @@ pub fn open_link(
                 source: e,
             })?;
             let emulator = BoardEmu::spawn(board)?;
+            let stream = line(Box::new(host), Some(emulator.reset_button()))?;
             OpenedLink {
-                link: Box::new(SerialLink::open(Box::new(host), options)?),
+                link: Box::new(SerialLink::over(stream, options)?),
                 emulator: Some(emulator),
             }
         }
@@ -199,7 +225,7 @@ pub fn open_link(
                 ),
                 None => None,
             };
-            let mut link = SerialLink::open(opened, options)?;
+            let mut link = SerialLink::over(line(opened, None)?, options)?;
             if let Some(table) = table {
                 link.set_defmt_table(table);
             }

@@ -162,6 +162,9 @@ impl RigError {
                 "raise the baud rate with --backend serial:PORT@BAUD, or lower tick_hz in the scenario's [run]".into(),
             ),
             Self::Port { .. } => Some("check the path in --backend serial:PORT and that no other program holds it".into()),
+            Self::Link(crate::link::LinkError::Silent { damaged_frames: 1.., .. }) => Some(
+                "the board sends frames that do not decode: check that the baud rate in --backend serial:PORT@BAUD matches the firmware's, and the cable".into(),
+            ),
             Self::Link(crate::link::LinkError::Silent { .. }) => Some(
                 "check the board is powered, flashed and on the port named by --backend serial:PORT[@BAUD]".into(),
             ),

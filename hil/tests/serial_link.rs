@@ -233,17 +233,13 @@ fn a_brownout_over_serial_cuts_the_board_and_boots_it_from_the_host_snapshot() {
     assert!(line.snapshots >= 1, "{line:?}");
 }
 
-#[test]
-fn a_cut_board_ends_the_run_with_exit_3_and_a_record_up_to_the_cut() {
-    let plan = FaultPlan {
-        cut_after_host_bytes: Some(6_000),
-        ..FaultPlan::default()
-    };
-    let Some((dir, outcome)) = faulty_run("cut", plan) else {
-        return;
-    };
-    let err = outcome.expect_err("a cut board fails the run");
-    assert_eq!(err.exit_code(), emergent_hil::exit::ENVIRONMENT);
+/// Runs through `plan`, which ends the board mid-run, and checks the run
+/// ends with exit 3 and every tick before the fault recorded.
+/// Returns the error's text.
+fn assert_a_lost_board_ends_the_run_cleanly(name: &str, plan: FaultPlan) -> Option<String> {
+    let (dir, outcome) = faulty_run(name, plan)?;
+    let err = outcome.expect_err("a lost board fails the run");
+    assert_eq!(err.exit_code(), emergent_hil::exit::ENVIRONMENT, "{err}");
     let text = std::fs::read_to_string(dir.join("summary.json")).expect("summary.json written");
     let summary: serde_json::Value = serde_json::from_str(&text).expect("JSON");
     let ticks = summary["ticks"].as_u64().unwrap_or(0);
@@ -251,6 +247,34 @@ fn a_cut_board_ends_the_run_with_exit_3_and_a_record_up_to_the_cut() {
     assert_eq!(frames(&dir).len() as u64, ticks);
     for file in ["report.html", "junit.xml"] {
         assert!(dir.join(file).exists(), "{file} written");
+    }
+    Some(err.to_string())
+}
+
+#[test]
+fn a_cut_board_ends_the_run_with_exit_3_and_a_record_up_to_the_cut() {
+    let plan = FaultPlan {
+        cut_after_host_bytes: Some(6_000),
+        ..FaultPlan::default()
+    };
+    if let Some(text) = assert_a_lost_board_ends_the_run_cleanly("cut", plan) {
+        assert!(text.contains("(0 damaged frames"), "{text}");
+    }
+}
+
+#[test]
+fn a_babbling_board_ends_the_run_with_exit_3_and_a_record_up_to_the_babble() {
+    // Garbage without end: every wait for an answer ends in a damaged
+    // frame, so the retries run out as they do for a silent board.
+    let plan = FaultPlan {
+        babble_after_host_bytes: Some(6_000),
+        ..FaultPlan::default()
+    };
+    if let Some(text) = assert_a_lost_board_ends_the_run_cleanly("babble", plan) {
+        assert!(
+            text.contains("gave no") && !text.contains("(0 damaged frames"),
+            "{text}"
+        );
     }
 }
 
@@ -279,28 +303,61 @@ fn the_link_budget_refuses_9600_baud_at_30_hz() {
     assert!(!dir.join("out").exists());
 }
 
+/// The first ten seconds of dock-approach run by `rig run` on `backend`,
+/// with `extra` appended to the scenario; the exit code and the record.
+fn rig_run(name: &str, backend: &str, extra: &str) -> (u8, PathBuf) {
+    let dir = out_dir(name);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let text = std::fs::read_to_string(root().join("scenarios/dock-approach.toml"))
+        .expect("scenario reads")
+        + extra;
+    let path = dir.join("scenario.toml");
+    std::fs::write(&path, text).expect("scenario writes");
+    let out = dir.join("out");
+    let code = rig(&[
+        "run",
+        &path.display().to_string(),
+        "--out",
+        &out.display().to_string(),
+        "--duration-s",
+        "10",
+        "--quiet",
+        "--backend",
+        backend,
+    ]);
+    (code, out)
+}
+
+#[test]
+fn a_faults_table_damages_the_line_of_rig_run_and_changes_no_action() {
+    if pty_pair().is_none() {
+        return;
+    }
+    let (code, native) = rig_run("cli-native", "native", "");
+    assert_eq!(code, emergent_hil::exit::SUCCESS);
+    let faults = "\n[faults]\ncorrupt = 0.0005\ndrop = 0.0005\nduplicate = 0.0005\n";
+    let (code, damaged) = rig_run("cli-faults", "board-emu", faults);
+    assert_eq!(code, emergent_hil::exit::SUCCESS);
+    assert_eq!(frames(&damaged), frames(&native));
+    let summary = |dir: &Path| -> serde_json::Value {
+        let text = std::fs::read_to_string(dir.join("summary.json")).expect("summary.json");
+        serde_json::from_str(&text).expect("JSON")
+    };
+    let (a, b) = (summary(&native), summary(&damaged));
+    assert_eq!(a["state_hash"], b["state_hash"]);
+    let line = &b["serial"];
+    let survived = line["retransmissions"].as_u64().unwrap_or(0) + line["bad_frames"].as_u64().unwrap_or(0);
+    assert!(survived > 0, "the faults show in the summary: {line}");
+    let (code, _) = rig_run("cli-faults-native", "native", faults);
+    assert_eq!(code, emergent_hil::exit::BAD_INPUT, "native has no line to damage");
+}
+
 #[test]
 fn rig_run_on_the_board_emu_backend_passes_like_native() {
     if pty_pair().is_none() {
         return;
     }
-    let dir = out_dir("cli-emu");
-    let d = dir.display().to_string();
-    let s = root()
-        .join("scenarios/dock-approach.toml")
-        .display()
-        .to_string();
-    let code = rig(&[
-        "run",
-        &s,
-        "--out",
-        &d,
-        "--duration-s",
-        "10",
-        "--quiet",
-        "--backend",
-        "board-emu",
-    ]);
+    let (code, dir) = rig_run("cli-emu", "board-emu", "");
     assert_eq!(code, emergent_hil::exit::SUCCESS);
     assert_eq!(frames(&dir).len(), 200);
 }

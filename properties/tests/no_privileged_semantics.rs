@@ -2,18 +2,17 @@
 //! - Permuting sensor channels together with the schema and couplings gives
 //!   the same actions for the same seed.
 //! - Permuting actuator channels together with the schema gives the same
-//!   actions, permuted the same way, and the same memory. This one runs
-//!   with the action noise ablated: the core draws its noise in actuator
-//!   order, so with noise a permuted body gets the same draws on other
-//!   actuators (a known gap against DESIGN.md's rule; noise keyed by the
-//!   actuator's descriptor would close it).
+//!   actions, permuted the same way, and the same memory, action noise
+//!   included. Identical actuators (the reference body's two motors, its
+//!   three LEDs) cannot be told apart by anything, so among them the
+//!   correspondence is by rank: the k-th of a kind before is the k-th after.
 //! - Renaming channels changes nothing.
 //! - The core's source names no channel.
 
 use emergent_firmware::frame::SensorFrame;
 use emergent_firmware::organism::coupling::{ChargeSource, Transform};
 use emergent_firmware::organism::{Organism, OrganismConfig};
-use emergent_firmware::schema::ChannelName;
+use emergent_firmware::schema::{ActuatorChannel, ChannelName};
 use emergent_properties::{A, S, any_frames, config, frames, plausible_frame};
 use proptest::prelude::*;
 
@@ -22,6 +21,22 @@ fn permute_index(c: &mut u8, perm: &[usize]) {
 }
 
 type Small = Organism<S, A, 256>;
+
+/// `map[old]` = the position in `after` of actuator `old` of `before`,
+/// identical actuators matched in order.
+fn by_rank(before: &[ActuatorChannel], after: &[ActuatorChannel]) -> Vec<usize> {
+    let mut taken = vec![false; after.len()];
+    before
+        .iter()
+        .map(|ch| {
+            let new = (0..after.len())
+                .find(|&j| !taken[j] && after[j].descriptor_hash() == ch.descriptor_hash())
+                .expect("a permutation keeps every actuator");
+            taken[new] = true;
+            new
+        })
+        .collect()
+}
 
 /// Two organisms, configured from `a` and from `b`.
 fn configured_pair(
@@ -99,15 +114,14 @@ proptest! {
         plausible in 0u32..300,
         seed in any::<u64>(),
     ) {
-        let mut base = config(seed);
-        base.ablations.no_noise = true;
+        let base = config(seed);
         let active = base.schema.actuators.len();
         prop_assume!(perm[..active].iter().all(|p| *p < active));
-        // perm[old] = new position of actuator `old`.
         let mut permuted = base.clone();
         for (old, ch) in base.schema.actuators.iter().enumerate() {
             permuted.schema.actuators[perm[old]] = ch.clone();
         }
+        let perm = by_rank(&base.schema.actuators, &permuted.schema.actuators);
         let (mut a, mut b) = configured_pair(&base, &permuted)?;
         let stream = learning_stream(&base, plausible, &raw);
         for f in &stream {

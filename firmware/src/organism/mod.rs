@@ -49,7 +49,7 @@ pub mod taxis;
 
 use crate::fixed_point::{Fx, ONE, ZERO, filter_gain, ratio, sqrt, unit};
 use crate::frame::{ActionFrame, SensorFrame};
-use crate::schema::{BodySchema, SchemaError};
+use crate::schema::{ActuatorChannel, BodySchema, SchemaError};
 use contingency_memory::{ContingencyKey, ContingencyMemory, DecayTable};
 use coupling::{Coupling, CouplingError, MAX_COUPLINGS, Mode, VARIABLES, Variable};
 use drives::Drives;
@@ -129,8 +129,13 @@ pub enum ConfigError {
 /// Numbers derived from the configuration once, so the tick needs no
 /// transcendental functions.
 #[derive(Clone, Debug, PartialEq, Eq)]
-struct Derived<const S: usize> {
+struct Derived<const S: usize, const A: usize> {
     descriptor: [u32; S],
+    /// The actuators in the order they draw their action noise: by
+    /// descriptor, then index. A permuted body draws the same noise for
+    /// the same actuator; identical actuators, which nothing can tell
+    /// apart, draw in index order.
+    noise_order: [u8; A],
     coupling_gain: [Fx; MAX_COUPLINGS],
     physiology: PhysiologyGains,
     decay: DecayTable,
@@ -147,10 +152,11 @@ struct Derived<const S: usize> {
     fed: u8,
 }
 
-impl<const S: usize> Derived<S> {
+impl<const S: usize, const A: usize> Derived<S, A> {
     const fn empty() -> Self {
         Self {
             descriptor: [0; S],
+            noise_order: [0; A],
             coupling_gain: [ZERO; MAX_COUPLINGS],
             physiology: PhysiologyGains {
                 level: [ZERO; VARIABLES],
@@ -169,7 +175,7 @@ impl<const S: usize> Derived<S> {
         }
     }
 
-    fn of<const A: usize>(config: &OrganismConfig<S, A>) -> Self {
+    fn of(config: &OrganismConfig<S, A>) -> Self {
         let p = &config.params;
         let mut descriptor = [0; S];
         for (d, ch) in descriptor.iter_mut().zip(&config.schema.sensors) {
@@ -183,6 +189,7 @@ impl<const S: usize> Derived<S> {
         let pairs = MirrorPairs::of(&config.schema.sensors, &descriptor);
         Self {
             descriptor,
+            noise_order: noise_order(&config.schema.actuators),
             coupling_gain,
             physiology: PhysiologyGains {
                 level: p.level_tau_ticks.map(filter_gain),
@@ -315,7 +322,7 @@ pub struct TickTrace {
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Organism<const S: usize, const A: usize, const C: usize = DEFAULT_CAPACITY> {
     config: OrganismConfig<S, A>,
-    derived: Derived<S>,
+    derived: Derived<S, A>,
     life: Life<S, A, C>,
     last: TickTrace,
 }
@@ -656,9 +663,13 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
         let mut effort = (ZERO, ZERO);
         let mut code_signs = [0i8; A];
         let mut applied_noise = [ZERO; A];
+        for i in &d.noise_order[..na] {
+            if let Some(n) = applied_noise.get_mut(usize::from(*i)) {
+                *n = noise * life.rng.gaussian();
+            }
+        }
         for (i, ch) in cfg.schema.actuators.iter().enumerate() {
             let before = previous_action[i];
-            applied_noise[i] = noise * life.rng.gaussian();
             let mut a = rho * before + (ONE - rho) * ch.drift + applied_noise[i];
             if !ab.no_taxis {
                 a += life
@@ -729,6 +740,21 @@ fn in_charge(drives: &Drives, previous: u8, relief: &[Fx; VARIABLES], fed: u8) -
         fed & 1 << v.index() != 0 && relief[v.index()] > ZERO && hungry_or_held
     });
     feeding.or_else(|| drives.dominant())
+}
+
+/// The order of `actuators` by descriptor, then index.
+fn noise_order<const A: usize>(actuators: &[ActuatorChannel]) -> [u8; A] {
+    let mut order = [0u8; A];
+    let mut keys = [(0u32, 0u8); A];
+    let n = actuators.len().min(A);
+    for (k, (i, ch)) in keys.iter_mut().zip(actuators.iter().enumerate()) {
+        *k = (ch.descriptor_hash(), i as u8);
+    }
+    keys[..n].sort_unstable();
+    for (o, (_, i)) in order.iter_mut().zip(&keys[..n]) {
+        *o = *i;
+    }
+    order
 }
 
 /// Run-and-tumble: the noise factor from the drive in charge and its trend.

@@ -1,7 +1,8 @@
 //! A fault-injecting byte stream, in the manner of smoltcp's fault-injecting
 //! device: it sits between the host's [`super::serial::SerialLink`] and the
 //! port and corrupts, drops, duplicates and delays bytes in both directions,
-//! presses the board's reset button, or cuts the wire for good.
+//! presses the board's reset button, cuts the wire for good, or turns the
+//! board into one that babbles garbage and no longer listens.
 //!
 //! What it must not know: frames or messages. It decides per byte, from a
 //! seeded generator, so the same seed and the same traffic give the same
@@ -9,7 +10,8 @@
 //!
 //! Invariants: with every rate at zero and no reset or cut scheduled it
 //! passes bytes through unchanged; a cut wire stays cut (writes vanish,
-//! reads time out); delays only sleep, they never reorder bytes.
+//! reads time out); a babbling board stays babbling (writes vanish, reads
+//! give random bytes); delays only sleep, they never reorder bytes.
 
 use std::io::{ErrorKind, Read, Write};
 use std::sync::Arc;
@@ -43,6 +45,17 @@ pub struct FaultPlan {
     pub reset_after_host_bytes: Option<u64>,
     /// Cut the wire for good once the host has written this many bytes.
     pub cut_after_host_bytes: Option<u64>,
+    /// From this many host bytes on, the board only babbles: every read
+    /// gives random bytes and nothing the host writes reaches it.
+    pub babble_after_host_bytes: Option<u64>,
+}
+
+/// Where the line stands.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Wire {
+    Connected,
+    Cut,
+    Babbling,
 }
 
 /// A byte stream with seeded faults.
@@ -52,7 +65,7 @@ pub struct FaultyStream<T> {
     rng: u64,
     host_bytes: u64,
     reset_button: Option<Arc<AtomicBool>>,
-    cut: bool,
+    wire: Wire,
     scratch: Vec<u8>,
 }
 
@@ -72,7 +85,7 @@ impl<T: ByteStream> FaultyStream<T> {
             rng: seed ^ 0x9e37_79b9_7f4a_7c15,
             host_bytes: 0,
             reset_button,
-            cut: false,
+            wire: Wire::Connected,
             scratch: Vec::new(),
         }
     }
@@ -112,9 +125,21 @@ impl<T: ByteStream> FaultyStream<T> {
 
 impl<T: ByteStream> Read for FaultyStream<T> {
     fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
-        if self.cut {
-            std::thread::sleep(Duration::from_millis(5));
-            return Err(ErrorKind::TimedOut.into());
+        match self.wire {
+            Wire::Connected => {}
+            Wire::Cut => {
+                std::thread::sleep(Duration::from_millis(5));
+                return Err(ErrorKind::TimedOut.into());
+            }
+            Wire::Babbling => {
+                // About what a 115 200 baud line carries in a millisecond.
+                std::thread::sleep(Duration::from_millis(1));
+                let len = out.len().min(12);
+                for b in &mut out[..len] {
+                    *b = self.next_u64() as u8;
+                }
+                return Ok(len);
+            }
         }
         if self.chance(self.plan.rates.delay) {
             std::thread::sleep(Duration::from_millis(self.plan.rates.delay_ms));
@@ -145,14 +170,15 @@ impl<T: ByteStream> Write for FaultyStream<T> {
                 button.store(true, Ordering::Relaxed);
             }
         }
-        if self
-            .plan
-            .cut_after_host_bytes
-            .is_some_and(|at| self.host_bytes >= at)
-        {
-            self.cut = true;
+        let reached = |at: Option<u64>| at.is_some_and(|at| self.host_bytes >= at);
+        if self.wire == Wire::Connected {
+            if reached(self.plan.cut_after_host_bytes) {
+                self.wire = Wire::Cut;
+            } else if reached(self.plan.babble_after_host_bytes) {
+                self.wire = Wire::Babbling;
+            }
         }
-        if self.cut {
+        if self.wire != Wire::Connected {
             return Ok(bytes.len());
         }
         let mut mangled = std::mem::take(&mut self.scratch);
@@ -164,7 +190,7 @@ impl<T: ByteStream> Write for FaultyStream<T> {
     }
 
     fn flush(&mut self) -> std::io::Result<()> {
-        if self.cut {
+        if self.wire != Wire::Connected {
             return Ok(());
         }
         self.inner.flush()
@@ -241,5 +267,21 @@ mod tests {
         assert!(s.inner.0.is_empty());
         let mut buf = [0u8; 4];
         assert_eq!(s.read(&mut buf).unwrap_err().kind(), ErrorKind::TimedOut);
+    }
+
+    #[test]
+    fn a_babbling_board_swallows_writes_and_answers_every_read_with_noise() {
+        let plan = FaultPlan {
+            babble_after_host_bytes: Some(10),
+            ..FaultPlan::default()
+        };
+        let mut s = FaultyStream::new(Loop(Default::default()), plan, 3, None);
+        s.write_all(&[1; 20]).unwrap();
+        assert!(s.inner.0.is_empty());
+        let mut reads = [[0u8; 8]; 2];
+        for r in &mut reads {
+            assert_eq!(s.read(r).unwrap(), 8);
+        }
+        assert_ne!(reads[0], reads[1], "noise, not a repeated pattern");
     }
 }

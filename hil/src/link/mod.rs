@@ -68,8 +68,12 @@ pub enum LinkError {
     /// build too small for the body. Bad input, not a link fault.
     #[error("the board cannot run this body: {0}")]
     BoardIncompatible(String),
-    /// The board did not answer, through every retransmission.
-    #[error("the board is silent: no {waiting_for} after {attempts} attempts of {timeout_ms} ms")]
+    /// The board did not answer, through every retransmission: it is
+    /// silent, or (with damaged frames) babbling.
+    #[error(
+        "the board gave no {waiting_for} after {attempts} attempts of {timeout_ms} ms \
+         ({damaged_frames} damaged frames came in during the run)"
+    )]
     Silent {
         /// What the host was waiting for.
         waiting_for: &'static str,
@@ -77,6 +81,8 @@ pub enum LinkError {
         attempts: u32,
         /// Wait after each, milliseconds.
         timeout_ms: u64,
+        /// Frames from the board that did not decode, over the run.
+        damaged_frames: u64,
     },
     /// The port failed or closed (a cable pulled, a board process gone).
     #[error("the serial port was lost")]

@@ -99,6 +99,18 @@ enum PendingLog {
 /// Read granularity of the port: short, so deadlines are kept closely.
 const POLL_TIMEOUT: Duration = Duration::from_millis(5);
 
+/// `port` with the short read timeout a [`ByteStream`] needs.
+///
+/// # Errors
+/// [`LinkError::PortLost`] if the port refuses the timeout.
+pub fn polled(
+    mut port: Box<dyn serialport::SerialPort>,
+) -> Result<Box<dyn serialport::SerialPort>, LinkError> {
+    port.set_timeout(POLL_TIMEOUT)
+        .map_err(|e| LinkError::PortLost(std::io::Error::other(e)))?;
+    Ok(port)
+}
+
 /// The firmware on a board at the end of a byte stream.
 pub struct SerialLink {
     stream: Box<dyn ByteStream>,
@@ -133,12 +145,10 @@ impl SerialLink {
     /// Opens a link over a serial port: sets its read timeout and shakes
     /// hands (see [`Self::over`]).
     pub fn open(
-        mut port: Box<dyn serialport::SerialPort>,
+        port: Box<dyn serialport::SerialPort>,
         options: SerialOptions,
     ) -> Result<Self, LinkError> {
-        port.set_timeout(POLL_TIMEOUT)
-            .map_err(|e| LinkError::PortLost(std::io::Error::other(e)))?;
-        Self::over(Box::new(port), options)
+        Self::over(Box::new(polled(port)?), options)
     }
 
     /// Opens a link over any byte stream with short read timeouts: asks for
@@ -328,6 +338,7 @@ impl SerialLink {
             waiting_for,
             attempts: self.options.max_attempts,
             timeout_ms: self.options.reply_timeout_ms,
+            damaged_frames: self.stats.bad_frames,
         }
     }
 

@@ -47,6 +47,7 @@
 pub mod body;
 pub(crate) mod document;
 pub mod error;
+mod faults;
 pub mod organism;
 pub mod perturbation;
 pub mod rescue;
@@ -65,6 +66,7 @@ use emergent_twin::world::WorldConfig;
 use serde::Deserialize;
 
 use crate::expectation::Expectation;
+use crate::link::faults::FaultPlan;
 use crate::signals::SignalNames;
 use body::RawBody;
 use document::{Document, Seg};
@@ -109,6 +111,8 @@ pub struct Scenario {
     pub perturbations: Vec<Perturbation>,
     /// What the run must show.
     pub expectations: Vec<ExpectationSpec>,
+    /// What the serial line does to the bytes (`[faults]`), if anything.
+    pub faults: Option<FaultPlan>,
     /// The resolved scenario as TOML text (overrides applied, name and seed
     /// explicit): what a recording stores so the run can be repeated.
     pub source: String,
@@ -127,6 +131,7 @@ impl PartialEq for Scenario {
             && self.rescue == other.rescue
             && self.perturbations == other.perturbations
             && self.expectations == other.expectations
+            && self.faults == other.faults
             && self.source == other.source
     }
 }
@@ -151,6 +156,7 @@ struct RawScenario {
     perturbations: Option<serde::de::IgnoredAny>,
     #[serde(default)]
     expectations: Vec<RawExpectation>,
+    faults: Option<faults::RawFaults>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -347,6 +353,7 @@ impl Scenario {
         let perturbations = perturbation::resolve(&doc, &world, &sensors)?;
         let names = SignalNames::new(sensors, body.actuator_names());
         let expectations = resolve_expectations(&doc, &raw.expectations, &names)?;
+        let faults = raw.faults.map(|f| f.resolve(&doc)).transpose()?;
         let source = canonical_source(text, origin, &name, run.seed, run.duration_s)?;
         Ok(Scenario {
             name,
@@ -357,6 +364,7 @@ impl Scenario {
             rescue: raw.rescue,
             perturbations,
             expectations,
+            faults,
             source,
             origin: origin.to_owned(),
         })

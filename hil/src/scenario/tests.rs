@@ -275,6 +275,27 @@ fn parameters_out_of_range_and_bad_bands_are_refused() {
 }
 
 #[test]
+fn a_faults_table_reads_as_a_plan_and_bad_rates_are_refused() {
+    let s = parse(&with(
+        "[faults]\ncorrupt = 0.02\ndrop = 0.01\nbabble_after_host_bytes = 9000\n",
+    ));
+    let plan = s.faults.expect("a plan");
+    assert_eq!((plan.rates.corrupt, plan.rates.drop), (0.02, 0.01));
+    assert_eq!(plan.rates.duplicate, 0.0);
+    assert_eq!(plan.babble_after_host_bytes, Some(9000));
+    assert_eq!(parse(MINIMAL).faults, None);
+    let e = error(&with("[faults]\ndrop = 1.5\n"));
+    assert!(
+        e.to_string().ends_with("faults.drop: 1.5 is not a probability"),
+        "{e}"
+    );
+    let e = error(&with("[faults]\ndelay = 0.1\ndelay_ms = 60000\n"));
+    assert_eq!(e.key(), Some("faults.delay_ms"));
+    let e = error(&with("[faults]\nflip = 0.1\n"));
+    assert!(e.to_string().contains("unknown field `flip`"), "{e}");
+}
+
+#[test]
 fn a_body_is_chosen_and_ordered_by_channel_name() {
     let s = parse(&with(
         "[body]\nsensors = [\"light_r\", \"battery_mv\", \"battery_ma\"]\nactuators = [\"motor_r\", \"motor_l\"]\n",
