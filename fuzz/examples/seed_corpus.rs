@@ -39,7 +39,10 @@ fn main() -> std::io::Result<()> {
         HostMessage::RequestHello,
         HostMessage::Configure(chunk(&config_bytes, 0)),
         HostMessage::Sensor(SensorFrameMsg::from_frame(9, &frame, S)),
-        HostMessage::SnapshotGet { offset: 0 },
+        HostMessage::SnapshotGet {
+            offset: 0,
+            max_len: 256,
+        },
         HostMessage::SnapshotPut(chunk(&config_bytes[..64], 64)),
         HostMessage::Reset {
             restore_snapshot: true,

@@ -21,9 +21,9 @@ use crate::link::Link;
 use crate::link::board_emu::BoardEmu;
 use crate::link::board_log;
 use crate::link::budget::LinkBudget;
+use crate::link::faults::FaultyStream;
 use crate::link::native::NativeLink;
 use crate::link::qemu::{self, QemuLink};
-use crate::link::faults::FaultyStream;
 use crate::link::serial::{self, ByteStream, SerialLink, SerialOptions};
 use crate::scenario::{Scenario, scenario_stream_seed};
 
@@ -161,16 +161,18 @@ pub fn open_link(
             scenario.run.controller.name()
         )));
     }
+    let snapshot_every_ticks = scenario.run.snapshot_every_ticks();
+    // QEMU keeps the default, longer timeout: its guest is slower than a
+    // pty and shares the host's cores.
     let options = SerialOptions {
-        snapshot_every_ticks: scenario.run.snapshot_every_ticks(),
+        snapshot_every_ticks,
         ..SerialOptions::default()
     };
     let alone = |link: Box<dyn Link>| OpenedLink {
         link,
         emulator: None,
     };
-    if scenario.faults.is_some() && !matches!(backend, Backend::BoardEmu | Backend::Serial { .. })
-    {
+    if scenario.faults.is_some() && !matches!(backend, Backend::BoardEmu | Backend::Serial { .. }) {
         return Err(RigError::Backend(format!(
             "the scenario's [faults] act on a serial line, and `{}` has none that the rig carries",
             backend.label()
@@ -200,6 +202,7 @@ pub fn open_link(
             })?;
             let emulator = BoardEmu::spawn(board)?;
             let stream = line(Box::new(host), Some(emulator.reset_button()))?;
+            let options = SerialOptions::fitted(None, snapshot_every_ticks);
             OpenedLink {
                 link: Box::new(SerialLink::over(stream, options)?),
                 emulator: Some(emulator),
@@ -225,6 +228,7 @@ pub fn open_link(
                 ),
                 None => None,
             };
+            let options = SerialOptions::fitted(Some(*baud), snapshot_every_ticks);
             let mut link = SerialLink::over(line(opened, None)?, options)?;
             if let Some(table) = table {
                 link.set_defmt_table(table);

@@ -120,9 +120,8 @@ fn faulty_run(
     );
     let dir = out_dir(name);
     let options_serial = SerialOptions {
-        reply_timeout_ms: 50,
-        max_attempts: 20,
-        snapshot_every_ticks: 50,
+        give_up_after_ms: 2_000,
+        ..SerialOptions::fitted(None, 50)
     };
     let mut link = SerialLink::over(Box::new(stream), options_serial).expect("hello");
     let outcome = lockstep::run(&scenario, &mut link, &options(&dir, "board-emu"));
@@ -131,8 +130,8 @@ fn faulty_run(
     Some((dir, outcome))
 }
 
-#[test]
-fn corrupted_dropped_and_duplicated_bytes_change_no_action_and_lose_no_tick() {
+/// The native run's record and state hash, for the faulty runs to match.
+fn native_reference() -> (Vec<emergent_hil::record::RecordedFrame>, String) {
     let clean = out_dir("clean");
     let mut native = NativeLink::new(600).expect("native link");
     let a = lockstep::run(
@@ -141,6 +140,35 @@ fn corrupted_dropped_and_duplicated_bytes_change_no_action_and_lose_no_tick() {
         &options(&clean, "native"),
     )
     .expect("clean run");
+    (frames(&clean), a.summary.state_hash)
+}
+
+/// A run through `plan` gives the native actions and hash, every tick
+/// once, and the summary counts what the line survived.
+fn assert_the_line_changes_nothing(name: &str, plan: FaultPlan) {
+    let (want, hash) = native_reference();
+    let Some((dir, outcome)) = faulty_run(name, plan) else {
+        return;
+    };
+    let b = outcome.expect("the run survives the faults");
+    let got = frames(&dir);
+    let ticks: Vec<u32> = got.iter().map(|f| f.tick).collect();
+    assert_eq!(ticks, (0..200).collect::<Vec<u32>>(), "every tick once");
+    assert_eq!(got, want);
+    assert_eq!(hash, b.summary.state_hash);
+    let line = b.summary.serial.expect("line figures in the summary");
+    assert!(
+        line.snapshots >= 4,
+        "snapshots taken through the faults: {line:?}"
+    );
+    assert!(
+        line.retransmissions + line.bad_frames > 0,
+        "the faults show in the summary: {line:?}"
+    );
+}
+
+#[test]
+fn corrupted_dropped_and_duplicated_bytes_change_no_action_and_lose_no_tick() {
     let plan = FaultPlan {
         rates: FaultRates {
             corrupt: 0.0005,
@@ -151,20 +179,23 @@ fn corrupted_dropped_and_duplicated_bytes_change_no_action_and_lose_no_tick() {
         },
         ..FaultPlan::default()
     };
-    let Some((dir, outcome)) = faulty_run("faults", plan) else {
-        return;
-    };
-    let b = outcome.expect("the run survives the faults");
-    let got = frames(&dir);
-    let ticks: Vec<u32> = got.iter().map(|f| f.tick).collect();
-    assert_eq!(ticks, (0..200).collect::<Vec<u32>>(), "every tick once");
-    assert_eq!(got, frames(&clean));
-    assert_eq!(a.summary.state_hash, b.summary.state_hash);
-    let line = b.summary.serial.expect("line figures in the summary");
-    assert!(
-        line.retransmissions + line.bad_frames > 0,
-        "the faults show in the summary: {line:?}"
-    );
+    assert_the_line_changes_nothing("faults", plan);
+}
+
+#[test]
+fn a_line_damaging_half_a_percent_to_two_percent_of_bytes_changes_no_action() {
+    // Each direction: half the share bit-flipped, half dropped, seeded.
+    for (name, share) in [("line-0.5", 0.005), ("line-1", 0.01), ("line-2", 0.02)] {
+        let plan = FaultPlan {
+            rates: FaultRates {
+                corrupt: share / 2.0,
+                drop: share / 2.0,
+                ..FaultRates::default()
+            },
+            ..FaultPlan::default()
+        };
+        assert_the_line_changes_nothing(name, plan);
+    }
 }
 
 #[test]
@@ -346,10 +377,15 @@ fn a_faults_table_damages_the_line_of_rig_run_and_changes_no_action() {
     let (a, b) = (summary(&native), summary(&damaged));
     assert_eq!(a["state_hash"], b["state_hash"]);
     let line = &b["serial"];
-    let survived = line["retransmissions"].as_u64().unwrap_or(0) + line["bad_frames"].as_u64().unwrap_or(0);
+    let survived =
+        line["retransmissions"].as_u64().unwrap_or(0) + line["bad_frames"].as_u64().unwrap_or(0);
     assert!(survived > 0, "the faults show in the summary: {line}");
     let (code, _) = rig_run("cli-faults-native", "native", faults);
-    assert_eq!(code, emergent_hil::exit::BAD_INPUT, "native has no line to damage");
+    assert_eq!(
+        code,
+        emergent_hil::exit::BAD_INPUT,
+        "native has no line to damage"
+    );
 }
 
 #[test]

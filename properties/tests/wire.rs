@@ -45,7 +45,8 @@ fn host_message() -> impl Strategy<Value = HostMessage<S>> {
         (any::<u32>(), any::<u32>(), counts::<S>()).prop_map(|(seq, tick, counts)| {
             HostMessage::Sensor(SensorFrameMsg { seq, tick, counts })
         }),
-        any::<u32>().prop_map(|offset| HostMessage::SnapshotGet { offset }),
+        (any::<u32>(), any::<u16>())
+            .prop_map(|(offset, max_len)| HostMessage::SnapshotGet { offset, max_len }),
         chunk().prop_map(HostMessage::SnapshotPut),
         any::<bool>().prop_map(|restore_snapshot| HostMessage::Reset { restore_snapshot }),
     ]

@@ -360,7 +360,9 @@ impl<'a, const S: usize, const A: usize, const C: usize> Agent<'a, S, A, C> {
             }
             HostMessage::Sensor(frame) => self.on_sensor(frame, io, meter),
             HostMessage::Configure(chunk) => self.on_configure(&chunk, io),
-            HostMessage::SnapshotGet { offset } => self.on_snapshot_get(offset, io),
+            HostMessage::SnapshotGet { offset, max_len } => {
+                self.on_snapshot_get(offset, max_len, io)
+            }
             HostMessage::SnapshotPut(chunk) => self.on_snapshot_put(&chunk, io),
             HostMessage::Reset { restore_snapshot } => self.on_reset(restore_snapshot, io, meter),
             HostMessage::StatisticsGet => {
@@ -459,7 +461,12 @@ impl<'a, const S: usize, const A: usize, const C: usize> Agent<'a, S, A, C> {
         Ok(Event::Configured { fingerprint })
     }
 
-    fn on_snapshot_get(&mut self, offset: u32, io: &mut impl Write) -> Result<Event, AgentError> {
+    fn on_snapshot_get(
+        &mut self,
+        offset: u32,
+        max_len: u16,
+        io: &mut impl Write,
+    ) -> Result<Event, AgentError> {
         if self.snapshot.is_empty() {
             return refused(io, ErrorCode::SnapshotsUnsupported, 0);
         }
@@ -488,7 +495,8 @@ impl<'a, const S: usize, const A: usize, const C: usize> Agent<'a, S, A, C> {
         if offset > len {
             return refused(io, ErrorCode::SnapshotOffset, len);
         }
-        let end = offset.saturating_add(CHUNK_LEN as u32).min(len);
+        let chunk_len = usize::from(max_len).clamp(1, CHUNK_LEN) as u32;
+        let end = offset.saturating_add(chunk_len).min(len);
         let piece = self
             .snapshot
             .get(offset as usize..end as usize)

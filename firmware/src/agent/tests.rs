@@ -124,6 +124,8 @@ impl TickCostMeter for CountingMeter {
 struct Host {
     line: Line,
     rx: FrameAccumulator<MAX_FRAME_LEN>,
+    /// The longest snapshot chunk it asks for.
+    chunk_len: u16,
 }
 
 impl Host {
@@ -131,6 +133,7 @@ impl Host {
         Self {
             line: Line::default(),
             rx: FrameAccumulator::new(),
+            chunk_len: CHUNK_LEN as u16,
         }
     }
 
@@ -250,11 +253,16 @@ impl Host {
         let mut blob = StdVec::new();
         loop {
             let offset = blob.len() as u32;
-            let answers = self.exchange(agent, meter, &HostMessage::SnapshotGet { offset });
+            let get = HostMessage::SnapshotGet {
+                offset,
+                max_len: self.chunk_len,
+            };
+            let answers = self.exchange(agent, meter, &get);
             let Some(BoardMessage::SnapshotChunk(c)) = answers.into_iter().next() else {
                 panic!("no snapshot chunk at {offset}");
             };
             assert_eq!(c.offset, offset);
+            assert!(c.bytes.len() <= usize::from(self.chunk_len));
             blob.extend_from_slice(&c.bytes);
             if blob.len() == c.total_len as usize {
                 assert_eq!(crate::CRC32.checksum(&blob), c.payload_crc);
@@ -538,6 +546,12 @@ fn a_snapshot_got_over_the_link_and_put_back_resumes_the_same_life() {
         host.tick(&mut agent, meter, t, &sensors(t));
     }
     let blob = host.snapshot(&mut agent, meter);
+    host.chunk_len = 16;
+    assert_eq!(
+        host.snapshot(&mut agent, meter),
+        blob,
+        "short chunks carry the same blob"
+    );
     let mut direct = Box::new(Body::new());
     direct.configure(&config(11)).unwrap();
     for t in 0..300 {
@@ -623,7 +637,10 @@ fn snapshot_requests_without_a_snapshot_buffer_or_past_the_end_are_refused() {
     let mut agent = Agent::new(&mut organism, &mut []);
     let mut host = Host::new();
     let meter = &mut NoTickCost;
-    let get = HostMessage::SnapshotGet { offset: 0 };
+    let get = HostMessage::SnapshotGet {
+        offset: 0,
+        max_len: u16::MAX,
+    };
     assert!(matches!(
         host.exchange(&mut agent, meter, &get)[..],
         [BoardMessage::Error {
@@ -635,7 +652,10 @@ fn snapshot_requests_without_a_snapshot_buffer_or_past_the_end_are_refused() {
     let mut snap = vec![0u8; life_state::max_blob_len(SENSORS, ACTUATORS, CAP)];
     let mut agent = Agent::new(&mut organism, &mut snap);
     configure(&mut host, &mut agent, meter, 1);
-    let far = HostMessage::SnapshotGet { offset: 5 };
+    let far = HostMessage::SnapshotGet {
+        offset: 5,
+        max_len: u16::MAX,
+    };
     assert!(matches!(
         host.exchange(&mut agent, meter, &far)[..],
         [BoardMessage::Error {
@@ -646,6 +666,7 @@ fn snapshot_requests_without_a_snapshot_buffer_or_past_the_end_are_refused() {
     let blob = host.snapshot(&mut agent, meter);
     let past = HostMessage::SnapshotGet {
         offset: blob.len() as u32 + 1,
+        max_len: u16::MAX,
     };
     assert!(matches!(
         host.exchange(&mut agent, meter, &past)[..],

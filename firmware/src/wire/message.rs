@@ -225,6 +225,10 @@ pub enum HostMessage<const S: usize> {
     SnapshotGet {
         /// Offset into the life-state blob.
         offset: u32,
+        /// The most bytes the chunk may carry (clamped to 1..=[`CHUNK_LEN`]):
+        /// a host on a damaged line asks for short chunks, which arrive
+        /// intact more often.
+        max_len: u16,
     },
     /// One chunk of a life-state blob for the board to hold.
     SnapshotPut(TransferChunk),

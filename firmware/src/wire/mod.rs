@@ -52,8 +52,9 @@ use serde::Serialize;
 use serde::de::DeserializeOwned;
 
 /// Version of the message layout; bumped whenever an encoding changes
-/// (2: [`BoardMessage::Defmt`]).
-pub const PROTOCOL_VERSION: u16 = 2;
+/// (2: [`BoardMessage::Defmt`]; 3: the chunk length of
+/// [`HostMessage::SnapshotGet`]).
+pub const PROTOCOL_VERSION: u16 = 3;
 
 /// Bytes of the CRC-32 trailer inside a frame.
 pub const CRC_LEN: usize = 4;

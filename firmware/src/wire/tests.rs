@@ -61,7 +61,10 @@ fn host_messages() -> [HostMessage<S>; 9] {
             tick: 0,
             counts: Vec::new(),
         }),
-        HostMessage::SnapshotGet { offset: u32::MAX },
+        HostMessage::SnapshotGet {
+            offset: u32::MAX,
+            max_len: u16::MAX,
+        },
         HostMessage::SnapshotPut(full_chunk()),
         HostMessage::Reset {
             restore_snapshot: true,

@@ -71,16 +71,16 @@ pub enum LinkError {
     /// The board did not answer, through every retransmission: it is
     /// silent, or (with damaged frames) babbling.
     #[error(
-        "the board gave no {waiting_for} after {attempts} attempts of {timeout_ms} ms \
+        "the board gave no {waiting_for} in {waited_ms} ms of {attempts} attempts \
          ({damaged_frames} damaged frames came in during the run)"
     )]
     Silent {
         /// What the host was waiting for.
         waiting_for: &'static str,
+        /// How long the exchange went without progress, milliseconds.
+        waited_ms: u64,
         /// Transmissions made.
         attempts: u32,
-        /// Wait after each, milliseconds.
-        timeout_ms: u64,
         /// Frames from the board that did not decode, over the run.
         damaged_frames: u64,
     },

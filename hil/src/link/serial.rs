@@ -16,8 +16,13 @@
 //! - an unexpected hello (the board reset) makes the host reconfigure the
 //!   board if it lost its configuration, put the last snapshot back, reset it
 //!   with `restore_snapshot`, and send the current frame again;
-//! - a board that stays silent for [`SerialOptions::max_attempts`] timeouts,
-//!   or a port that fails, is a [`LinkError`], never a hang;
+//! - a board that gives no answer, or only damaged ones, for
+//!   [`SerialOptions::give_up_after_ms`] of one exchange, or a port that
+//!   fails, is a [`LinkError`], never a hang;
+//! - large payloads (the configuration, snapshots both ways) travel in
+//!   chunks whose length follows the line: halved after each failed
+//!   attempt (down to [`MIN_CHUNK_LEN`]), doubled after each that gets
+//!   through (up to [`CHUNK_LEN`]), so a damaged line still moves them;
 //! - log lines and defmt frames may arrive between any two answers; they
 //!   are kept, and decoded (with the defmt table, if one was given) when
 //!   [`Link::take_board_logs`] asks for them.
@@ -54,9 +59,12 @@ impl<T: Read + Write + Send + ?Sized> ByteStream for T {}
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct SerialOptions {
     /// How long to wait for an answer before retransmitting, milliseconds.
+    /// A damaged answer is sent for again at once; only a lost one waits
+    /// this long, so it is fitted to the line ([`Self::fitted`]).
     pub reply_timeout_ms: u64,
-    /// Transmissions of one message before the board counts as silent.
-    pub max_attempts: u32,
+    /// How long one exchange may go without progress before the board
+    /// counts as lost, milliseconds.
+    pub give_up_after_ms: u64,
     /// Ticks between the host's life-state snapshots (the scenario's
     /// snapshot period); a board reset falls back to the latest one.
     pub snapshot_every_ticks: u32,
@@ -66,9 +74,51 @@ impl Default for SerialOptions {
     fn default() -> Self {
         Self {
             reply_timeout_ms: 200,
-            max_attempts: 10,
+            give_up_after_ms: 5_000,
             snapshot_every_ticks: 600,
         }
+    }
+}
+
+impl SerialOptions {
+    /// Options whose reply timeout fits a line of `baud` (`None`: a
+    /// pseudo-terminal, as fast as memory): 10 ms for the board to answer
+    /// plus twice the time the largest frame takes there and back.
+    pub fn fitted(baud: Option<u32>, snapshot_every_ticks: u32) -> Self {
+        let wire_ms = baud.map_or(0, |baud| {
+            let bits = 2 * MAX_FRAME_LEN as u64 * 10;
+            (2 * bits * 1000).div_ceil(u64::from(baud.max(1)))
+        });
+        Self {
+            reply_timeout_ms: 10 + wire_ms,
+            snapshot_every_ticks,
+            ..Self::default()
+        }
+    }
+}
+
+/// The shortest chunk a transfer falls back to on a damaged line.
+pub const MIN_CHUNK_LEN: usize = 16;
+
+/// The retries of one exchange: as many as fit in
+/// [`SerialOptions::give_up_after_ms`] since it last made progress.
+struct Patience {
+    since: Instant,
+    attempts: u32,
+}
+
+impl Patience {
+    fn new() -> Self {
+        Self {
+            since: Instant::now(),
+            attempts: 0,
+        }
+    }
+
+    /// The exchange moved on: the next message is a new one, and the
+    /// clock starts again.
+    fn progress(&mut self) {
+        *self = Self::new();
     }
 }
 
@@ -115,6 +165,8 @@ pub fn polled(
 pub struct SerialLink {
     stream: Box<dyn ByteStream>,
     options: SerialOptions,
+    /// The longest chunk a transfer sends or asks for now; follows the line.
+    chunk_len: usize,
     rx: FrameAccumulator<MAX_FRAME_LEN>,
     pending: Vec<u8>,
     pending_at: usize,
@@ -157,11 +209,11 @@ impl SerialLink {
         let mut link = Self {
             stream,
             options: SerialOptions {
-                max_attempts: options.max_attempts.max(1),
                 snapshot_every_ticks: options.snapshot_every_ticks.max(1),
                 ..options
             },
             rx: FrameAccumulator::new(),
+            chunk_len: CHUNK_LEN,
             pending: vec![0; 256],
             pending_at: 0,
             hello: Hello {
@@ -304,10 +356,9 @@ impl SerialLink {
         message: &HostMessage<SENSORS>,
         waiting_for: &'static str,
     ) -> Result<Hello, LinkError> {
-        for attempt in 0..self.options.max_attempts {
-            if attempt > 0 {
-                self.stats.retransmissions += 1;
-            }
+        let mut patience = Patience::new();
+        loop {
+            self.attempt(&mut patience, waiting_for)?;
             self.send(message)?;
             let deadline = Instant::now() + self.reply_timeout();
             loop {
@@ -330,16 +381,40 @@ impl SerialLink {
                 }
             }
         }
-        Err(self.silent(waiting_for))
     }
 
-    fn silent(&self, waiting_for: &'static str) -> LinkError {
-        LinkError::Silent {
-            waiting_for,
-            attempts: self.options.max_attempts,
-            timeout_ms: self.options.reply_timeout_ms,
-            damaged_frames: self.stats.bad_frames,
+    /// Counts one more attempt of an exchange, or gives up on the board
+    /// once the exchange has gone [`SerialOptions::give_up_after_ms`]
+    /// without progress.
+    fn attempt(
+        &mut self,
+        patience: &mut Patience,
+        waiting_for: &'static str,
+    ) -> Result<(), LinkError> {
+        if patience.attempts > 0 {
+            let waited = patience.since.elapsed();
+            if waited >= Duration::from_millis(self.options.give_up_after_ms) {
+                return Err(LinkError::Silent {
+                    waiting_for,
+                    waited_ms: waited.as_millis().try_into().unwrap_or(u64::MAX),
+                    attempts: patience.attempts,
+                    damaged_frames: self.stats.bad_frames,
+                });
+            }
+            self.stats.retransmissions += 1;
         }
+        patience.attempts += 1;
+        Ok(())
+    }
+
+    /// A chunk did not get through: the next is half as long.
+    fn shorter_chunks(&mut self) {
+        self.chunk_len = (self.chunk_len / 2).max(MIN_CHUNK_LEN);
+    }
+
+    /// A chunk got through: the next may be twice as long.
+    fn longer_chunks(&mut self) {
+        self.chunk_len = (self.chunk_len * 2).min(CHUNK_LEN);
     }
 
     /// Keeps a message that answers nothing: a log line or a defmt frame.
@@ -373,9 +448,9 @@ impl SerialLink {
         let total_len = payload.len() as u32;
         let payload_crc = emergent_firmware::CRC32.checksum(payload);
         let mut offset = 0u32;
-        let mut attempts = 0u32;
+        let mut patience = Patience::new();
         loop {
-            let end = (offset as usize + CHUNK_LEN).min(payload.len());
+            let end = (offset as usize + self.chunk_len).min(payload.len());
             let piece = payload.get(offset as usize..end).unwrap_or_default();
             let chunk = TransferChunk {
                 total_len,
@@ -383,13 +458,7 @@ impl SerialLink {
                 payload_crc,
                 bytes: heapless::Vec::from_slice(piece).unwrap_or_default(),
             };
-            if attempts >= self.options.max_attempts {
-                return Err(self.silent(waiting_for));
-            }
-            if attempts > 0 {
-                self.stats.retransmissions += 1;
-            }
-            attempts += 1;
+            self.attempt(&mut patience, waiting_for)?;
             self.send(&match kind {
                 Payload::Configuration => HostMessage::Configure(chunk),
                 Payload::Snapshot => HostMessage::SnapshotPut(chunk),
@@ -397,7 +466,15 @@ impl SerialLink {
             let deadline = Instant::now() + self.reply_timeout();
             loop {
                 match self.next(deadline)? {
-                    Incoming::TimedOut | Incoming::Garbage => break,
+                    Incoming::TimedOut
+                    | Incoming::Garbage
+                    | Incoming::Message(BoardMessage::Error {
+                        code: ErrorCode::BadFrame,
+                        ..
+                    }) => {
+                        self.shorter_chunks();
+                        break;
+                    }
                     Incoming::Message(BoardMessage::Configured { fingerprint }) => {
                         if fingerprint != self.fingerprint {
                             return Err(LinkError::Configuration(format!(
@@ -416,14 +493,11 @@ impl SerialLink {
                         }
                         if received_len > offset {
                             offset = received_len.min(total_len);
-                            attempts = 0;
+                            patience.progress();
+                            self.longer_chunks();
                             break;
                         }
                     }
-                    Incoming::Message(BoardMessage::Error {
-                        code: ErrorCode::BadFrame,
-                        ..
-                    }) => break,
                     Incoming::Message(BoardMessage::Error {
                         code: ErrorCode::TransferOutOfOrder,
                         context,
@@ -458,20 +532,25 @@ impl SerialLink {
         let mut blob = vec![0u8; life_state::max_blob_len(SENSORS, ACTUATORS, capacity)];
         let mut transfer = Transfer::new();
         let mut offset = 0u32;
-        let mut attempts = 0u32;
+        let mut patience = Patience::new();
         loop {
-            if attempts >= self.options.max_attempts {
-                return Err(self.silent("snapshot chunks"));
-            }
-            if attempts > 0 {
-                self.stats.retransmissions += 1;
-            }
-            attempts += 1;
-            self.send(&HostMessage::SnapshotGet { offset })?;
+            self.attempt(&mut patience, "snapshot chunks")?;
+            self.send(&HostMessage::SnapshotGet {
+                offset,
+                max_len: self.chunk_len as u16,
+            })?;
             let deadline = Instant::now() + self.reply_timeout();
             loop {
                 match self.next(deadline)? {
-                    Incoming::TimedOut | Incoming::Garbage => break,
+                    Incoming::TimedOut
+                    | Incoming::Garbage
+                    | Incoming::Message(BoardMessage::Error {
+                        code: ErrorCode::BadFrame,
+                        ..
+                    }) => {
+                        self.shorter_chunks();
+                        break;
+                    }
                     Incoming::Message(BoardMessage::SnapshotChunk(chunk)) => {
                         if chunk.offset != offset {
                             continue;
@@ -486,7 +565,8 @@ impl SerialLink {
                             }
                             Ok(TransferStep::Progress(len)) => {
                                 offset = len;
-                                attempts = 0;
+                                patience.progress();
+                                self.longer_chunks();
                                 break;
                             }
                             Err(refusal) if refusal.code == ErrorCode::TransferTooLarge => {
@@ -503,10 +583,6 @@ impl SerialLink {
                             }
                         }
                     }
-                    Incoming::Message(BoardMessage::Error {
-                        code: ErrorCode::BadFrame,
-                        ..
-                    }) => break,
                     Incoming::Message(BoardMessage::Error { code, context }) => {
                         return Err(LinkError::BoardRefused { code, context });
                     }
@@ -596,15 +672,9 @@ impl Link for SerialLink {
         self.seq = self.seq.wrapping_add(1);
         let seq = self.seq;
         let message = HostMessage::Sensor(SensorFrameMsg::from_frame(seq, frame, active));
-        let mut attempt = 0;
+        let mut patience = Patience::new();
         let action = 'answered: loop {
-            if attempt >= self.options.max_attempts {
-                return Err(self.silent("an action frame"));
-            }
-            if attempt > 0 {
-                self.stats.retransmissions += 1;
-            }
-            attempt += 1;
+            self.attempt(&mut patience, "an action frame")?;
             self.send(&message)?;
             let deadline = Instant::now() + self.reply_timeout();
             loop {
@@ -616,6 +686,7 @@ impl Link for SerialLink {
                     Incoming::Message(BoardMessage::Hello(hello)) => {
                         self.stats.board_resets += 1;
                         self.recover(hello)?;
+                        patience.progress();
                         break;
                     }
                     Incoming::Message(BoardMessage::Error {
@@ -626,6 +697,7 @@ impl Link for SerialLink {
                         self.stats.board_resets += 1;
                         let hello = self.request_hello(&HostMessage::RequestHello, "a hello")?;
                         self.recover(hello)?;
+                        patience.progress();
                         break;
                     }
                     Incoming::Message(BoardMessage::Error {
@@ -698,10 +770,9 @@ impl Link for SerialLink {
     /// not answer within the retries leaves the figures unknown (the next
     /// tick then finds out whether the line is gone).
     fn memory_health(&mut self) -> Option<MemoryHealth> {
-        for attempt in 0..self.options.max_attempts {
-            if attempt > 0 {
-                self.stats.retransmissions += 1;
-            }
+        let mut patience = Patience::new();
+        loop {
+            self.attempt(&mut patience, "statistics").ok()?;
             self.send(&HostMessage::StatisticsGet).ok()?;
             let deadline = Instant::now() + self.reply_timeout();
             loop {
@@ -713,7 +784,6 @@ impl Link for SerialLink {
                 }
             }
         }
-        None
     }
 
     fn take_board_logs(&mut self) -> Vec<BoardLog> {

@@ -286,7 +286,8 @@ fn a_faults_table_reads_as_a_plan_and_bad_rates_are_refused() {
     assert_eq!(parse(MINIMAL).faults, None);
     let e = error(&with("[faults]\ndrop = 1.5\n"));
     assert!(
-        e.to_string().ends_with("faults.drop: 1.5 is not a probability"),
+        e.to_string()
+            .ends_with("faults.drop: 1.5 is not a probability"),
         "{e}"
     );
     let e = error(&with("[faults]\ndelay = 0.1\ndelay_ms = 60000\n"));
