@@ -173,10 +173,9 @@ pub fn open_link(
         emulator: None,
     };
     if scenario.faults.is_some() && !matches!(backend, Backend::BoardEmu | Backend::Serial { .. }) {
-        return Err(RigError::Backend(format!(
-            "the scenario's [faults] act on a serial line, and `{}` has none that the rig carries",
-            backend.label()
-        )));
+        return Err(RigError::FaultsNeedALine {
+            backend: backend.label(),
+        });
     }
     // The port as the link sees it: through the scenario's faults, if any.
     let line = |port: Box<dyn serialport::SerialPort>,

@@ -58,6 +58,14 @@ pub enum RigError {
     /// `--backend` names no backend.
     #[error("{0}")]
     Backend(String),
+    /// The scenario's `[faults]` on a backend with no line the rig carries.
+    #[error(
+        "the scenario's [faults] act on a serial line, and `{backend}` has none that the rig carries"
+    )]
+    FaultsNeedALine {
+        /// The backend's label.
+        backend: String,
+    },
     /// `--shard` is not `i/n`.
     #[error("{0}")]
     Shard(String),
@@ -123,6 +131,7 @@ impl RigError {
             | Self::Life { .. }
             | Self::BadRecording(_)
             | Self::Backend(_)
+            | Self::FaultsNeedALine { .. }
             | Self::Shard(_)
             | Self::DefmtElf { .. }
             | Self::LinkBudget { .. } => exit::BAD_INPUT,
@@ -158,6 +167,9 @@ impl RigError {
                 "pass the ELF the board was flashed with (firmware/esp32c3's release image)".into(),
             ),
             Self::Backend(_) => Some("pass --backend native, board-emu or serial:/dev/ttyUSB0@115200".into()),
+            Self::FaultsNeedALine { .. } => Some(
+                "run with --backend board-emu or serial:PORT[@BAUD], or take the [faults] table out".into(),
+            ),
             Self::LinkBudget { .. } => Some(
                 "raise the baud rate with --backend serial:PORT@BAUD, or lower tick_hz in the scenario's [run]".into(),
             ),

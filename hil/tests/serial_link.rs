@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use emergent_hil::link::board_emu::BoardEmu;
 use emergent_hil::link::native::NativeLink;
-use emergent_hil::link::serial::{SerialLink, SerialOptions};
+use emergent_hil::link::serial::{SerialLink, SerialOptions, SerialStats};
 use emergent_hil::lockstep::{self, Outputs, RunOptions};
 use emergent_hil::progress::Progress;
 use emergent_hil::record::read_recording;
@@ -144,12 +144,10 @@ fn native_reference() -> (Vec<emergent_hil::record::RecordedFrame>, String) {
 }
 
 /// A run through `plan` gives the native actions and hash, every tick
-/// once, and the summary counts what the line survived.
-fn assert_the_line_changes_nothing(name: &str, plan: FaultPlan) {
+/// once; returns the line figures of its summary.
+fn assert_the_line_changes_nothing(name: &str, plan: FaultPlan) -> Option<SerialStats> {
     let (want, hash) = native_reference();
-    let Some((dir, outcome)) = faulty_run(name, plan) else {
-        return;
-    };
+    let (dir, outcome) = faulty_run(name, plan)?;
     let b = outcome.expect("the run survives the faults");
     let got = frames(&dir);
     let ticks: Vec<u32> = got.iter().map(|f| f.tick).collect();
@@ -161,10 +159,17 @@ fn assert_the_line_changes_nothing(name: &str, plan: FaultPlan) {
         line.snapshots >= 4,
         "snapshots taken through the faults: {line:?}"
     );
-    assert!(
-        line.retransmissions + line.bad_frames > 0,
-        "the faults show in the summary: {line:?}"
-    );
+    Some(line)
+}
+
+/// The faults show in the summary.
+fn assert_damage_counted(line: Option<SerialStats>) {
+    if let Some(line) = line {
+        assert!(
+            line.retransmissions + line.bad_frames > 0,
+            "the faults show in the summary: {line:?}"
+        );
+    }
 }
 
 #[test]
@@ -179,7 +184,7 @@ fn corrupted_dropped_and_duplicated_bytes_change_no_action_and_lose_no_tick() {
         },
         ..FaultPlan::default()
     };
-    assert_the_line_changes_nothing("faults", plan);
+    assert_damage_counted(assert_the_line_changes_nothing("faults", plan));
 }
 
 #[test]
@@ -194,23 +199,21 @@ fn a_line_damaging_half_a_percent_to_two_percent_of_bytes_changes_no_action() {
             },
             ..FaultPlan::default()
         };
-        assert_the_line_changes_nothing(name, plan);
+        assert_damage_counted(assert_the_line_changes_nothing(name, plan));
     }
 }
 
 #[test]
-fn a_board_reset_mid_run_is_survived_from_the_host_snapshot() {
+fn a_board_reset_mid_run_resumes_from_the_host_snapshot_to_the_native_hash() {
+    // 6,000 host bytes fall between two snapshots (every 50 ticks), so
+    // the board is restored to the last one and given the frames since.
     let plan = FaultPlan {
         reset_after_host_bytes: Some(6_000),
         ..FaultPlan::default()
     };
-    let Some((dir, outcome)) = faulty_run("reset", plan) else {
-        return;
-    };
-    let outcome = outcome.expect("the run survives the reset");
-    assert_eq!(frames(&dir).len(), 200);
-    let line = outcome.summary.serial.expect("line figures in the summary");
-    assert!(line.board_resets >= 1, "{line:?}");
+    if let Some(line) = assert_the_line_changes_nothing("reset", plan) {
+        assert!(line.board_resets >= 1, "{line:?}");
+    }
 }
 
 #[test]

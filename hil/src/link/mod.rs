@@ -68,6 +68,19 @@ pub enum LinkError {
     /// build too small for the body. Bad input, not a link fault.
     #[error("the board cannot run this body: {0}")]
     BoardIncompatible(String),
+    /// The board kept resetting while the host brought it back.
+    #[error("the board reset {resets} times in a row while the host was bringing it back")]
+    ResetLoop {
+        /// Resets counted.
+        resets: u32,
+    },
+    /// A board brought back from a reset answered a replayed frame with
+    /// another action than the first time.
+    #[error("the board, brought back from a reset, answered tick {tick} with another action")]
+    Diverged {
+        /// The tick of the replayed frame.
+        tick: u32,
+    },
     /// The board did not answer, through every retransmission: it is
     /// silent, or (with damaged frames) babbling.
     #[error(

@@ -40,8 +40,8 @@ use emergent_firmware::life_state;
 use emergent_firmware::organism::OrganismConfig;
 use emergent_firmware::organism::health::MemoryHealth;
 use emergent_firmware::wire::{
-    self, BoardMessage, CHUNK_LEN, ErrorCode, Hello, HostMessage, LogLevel, MAX_CONFIG_LEN,
-    MAX_FRAME_LEN, SensorFrameMsg, TransferChunk,
+    self, ActionFrameMsg, BoardMessage, CHUNK_LEN, ErrorCode, Hello, HostMessage, LogLevel,
+    MAX_CONFIG_LEN, MAX_FRAME_LEN, SensorFrameMsg, TransferChunk,
 };
 
 use super::{Boot, Link, LinkError, TickAnswer, board_log};
@@ -176,6 +176,9 @@ pub struct SerialLink {
     active_sensors: usize,
     seq: u32,
     snapshot: Option<Vec<u8>>,
+    /// The frames answered since `snapshot` was taken, with their actions:
+    /// what a board that resets is given again (at most a snapshot period).
+    since_snapshot: Vec<(SensorFrame<SENSORS>, heapless::Vec<i16, ACTUATORS>)>,
     powered: bool,
     stats: SerialStats,
     logs: Vec<PendingLog>,
@@ -230,6 +233,7 @@ impl SerialLink {
             active_sensors: 0,
             seq: 0,
             snapshot: None,
+            since_snapshot: Vec::new(),
             powered: true,
             stats: SerialStats::default(),
             logs: Vec::new(),
@@ -592,6 +596,80 @@ impl SerialLink {
         }
     }
 
+    /// Sends `frame` under the next sequence number until the board answers
+    /// it, or resets.
+    fn exchange(&mut self, frame: &SensorFrame<SENSORS>) -> Result<Exchange, LinkError> {
+        self.seq = self.seq.wrapping_add(1);
+        let seq = self.seq;
+        let message =
+            HostMessage::Sensor(SensorFrameMsg::from_frame(seq, frame, self.active_sensors));
+        let mut patience = Patience::new();
+        loop {
+            self.attempt(&mut patience, "an action frame")?;
+            self.send(&message)?;
+            let deadline = Instant::now() + self.reply_timeout();
+            loop {
+                match self.next(deadline)? {
+                    Incoming::TimedOut
+                    | Incoming::Garbage
+                    | Incoming::Message(BoardMessage::Error {
+                        code: ErrorCode::BadFrame,
+                        ..
+                    }) => break,
+                    Incoming::Message(BoardMessage::Action(a)) if a.seq == seq => {
+                        return Ok(Exchange::Answered(a));
+                    }
+                    Incoming::Message(BoardMessage::Hello(hello)) => {
+                        self.stats.board_resets += 1;
+                        return Ok(Exchange::Reset(hello));
+                    }
+                    Incoming::Message(BoardMessage::Error {
+                        code: ErrorCode::NotConfigured,
+                        ..
+                    }) => {
+                        // The board reset and its hello was lost.
+                        self.stats.board_resets += 1;
+                        let hello = self.request_hello(&HostMessage::RequestHello, "a hello")?;
+                        return Ok(Exchange::Reset(hello));
+                    }
+                    Incoming::Message(BoardMessage::Error { code, context }) => {
+                        return Err(LinkError::BoardRefused { code, context });
+                    }
+                    Incoming::Message(m) => self.note(&m),
+                }
+            }
+        }
+    }
+
+    /// Brings a board that reset mid-run back to where it was: the last
+    /// snapshot, then the frames answered since, again, each of which must
+    /// give the action it gave the first time. A reset during the replay
+    /// starts it over, up to [`MAX_RESETS_IN_A_ROW`] times.
+    fn resume(&mut self, mut hello: Hello) -> Result<(), LinkError> {
+        let answered = std::mem::take(&mut self.since_snapshot);
+        let mut resets = 1;
+        'again: loop {
+            if resets > MAX_RESETS_IN_A_ROW {
+                return Err(LinkError::ResetLoop { resets });
+            }
+            self.recover(hello)?;
+            for (frame, counts) in &answered {
+                match self.exchange(frame)? {
+                    Exchange::Answered(a) if a.counts == *counts => {}
+                    Exchange::Answered(_) => return Err(LinkError::Diverged { tick: frame.tick }),
+                    Exchange::Reset(h) => {
+                        hello = h;
+                        resets += 1;
+                        continue 'again;
+                    }
+                }
+            }
+            break;
+        }
+        self.since_snapshot = answered;
+        Ok(())
+    }
+
     /// Brings a board that has just reset (or powered up) back to the
     /// host's last snapshot, or to a newborn if none was taken; returns
     /// whether a snapshot was restored.
@@ -615,6 +693,16 @@ impl SerialLink {
         )?;
         Ok(restore)
     }
+}
+
+/// Resets of the board, one after the other while the host brings it
+/// back, before the host gives up on it.
+pub const MAX_RESETS_IN_A_ROW: u32 = 8;
+
+/// How a sensor frame's exchange ended.
+enum Exchange {
+    Answered(ActionFrameMsg<ACTUATORS>),
+    Reset(Hello),
 }
 
 /// What a chunked transfer to the board carries.
@@ -646,6 +734,7 @@ impl Link for SerialLink {
         self.fingerprint = config.schema.fingerprint();
         self.active_sensors = sensors;
         self.snapshot = None;
+        self.since_snapshot.clear();
         self.send_config()?;
         // A board still holding this configuration from an earlier run only
         // acknowledges it; a reset makes the organism a newborn either way.
@@ -668,56 +757,21 @@ impl Link for SerialLink {
         if !self.powered || self.config.is_none() {
             return Err(LinkError::NotRunning);
         }
-        let active = self.active_sensors;
-        self.seq = self.seq.wrapping_add(1);
-        let seq = self.seq;
-        let message = HostMessage::Sensor(SensorFrameMsg::from_frame(seq, frame, active));
-        let mut patience = Patience::new();
-        let action = 'answered: loop {
-            self.attempt(&mut patience, "an action frame")?;
-            self.send(&message)?;
-            let deadline = Instant::now() + self.reply_timeout();
-            loop {
-                match self.next(deadline)? {
-                    Incoming::TimedOut | Incoming::Garbage => break,
-                    Incoming::Message(BoardMessage::Action(a)) if a.seq == seq => {
-                        break 'answered a;
-                    }
-                    Incoming::Message(BoardMessage::Hello(hello)) => {
-                        self.stats.board_resets += 1;
-                        self.recover(hello)?;
-                        patience.progress();
-                        break;
-                    }
-                    Incoming::Message(BoardMessage::Error {
-                        code: ErrorCode::NotConfigured,
-                        ..
-                    }) => {
-                        // The board reset and its hello was lost.
-                        self.stats.board_resets += 1;
-                        let hello = self.request_hello(&HostMessage::RequestHello, "a hello")?;
-                        self.recover(hello)?;
-                        patience.progress();
-                        break;
-                    }
-                    Incoming::Message(BoardMessage::Error {
-                        code: ErrorCode::BadFrame,
-                        ..
-                    }) => break,
-                    Incoming::Message(BoardMessage::Error { code, context }) => {
-                        return Err(LinkError::BoardRefused { code, context });
-                    }
-                    Incoming::Message(m) => self.note(&m),
-                }
+        let action = loop {
+            match self.exchange(frame)? {
+                Exchange::Answered(a) => break a,
+                Exchange::Reset(hello) => self.resume(hello)?,
             }
         };
         self.stats.ticks += 1;
+        self.since_snapshot.push((*frame, action.counts.clone()));
         if self
             .stats
             .ticks
             .is_multiple_of(u64::from(self.options.snapshot_every_ticks))
         {
             self.snapshot = Some(self.get_snapshot()?);
+            self.since_snapshot.clear();
         }
         Ok(TickAnswer {
             action: action.to_frame(),
@@ -736,7 +790,10 @@ impl Link for SerialLink {
         self.pending_at = 0;
         self.rx.clear();
         let hello = self.request_hello(&HostMessage::RequestHello, "a hello")?;
+        // A board that was dark boots from the snapshot, as the native one
+        // boots from its flash: what it lived since is lost, not replayed.
         let restored = self.recover(hello)?;
+        self.since_snapshot.clear();
         self.powered = true;
         Ok(Boot {
             restored,
@@ -759,6 +816,7 @@ impl Link for SerialLink {
         )?;
         self.hello = hello;
         self.snapshot = Some(blob.to_vec());
+        self.since_snapshot.clear();
         Ok(())
     }
 
