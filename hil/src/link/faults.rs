@@ -58,11 +58,49 @@ enum Wire {
     Babbling,
 }
 
+/// SplitMix64: small, seedable, good enough to place faults.
+struct FaultDice(u64);
+
+impl FaultDice {
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    fn chance(&mut self, p: f64) -> bool {
+        p > 0.0 && (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64 <= p
+    }
+
+    /// Applies the per-byte faults of `rates` to `bytes`, appending to `out`.
+    fn mangle(&mut self, rates: &FaultRates, bytes: &[u8], out: &mut Vec<u8>) {
+        for &b in bytes {
+            if self.chance(rates.drop) {
+                continue;
+            }
+            let b = if self.chance(rates.corrupt) {
+                b ^ (1 << (self.next_u64() % 8))
+            } else {
+                b
+            };
+            out.push(b);
+            if self.chance(rates.duplicate) {
+                out.push(b);
+            }
+        }
+    }
+}
+
 /// A byte stream with seeded faults.
 pub struct FaultyStream<T> {
     inner: T,
     plan: FaultPlan,
-    rng: u64,
+    /// Each direction has its own dice, so the faults one way do not
+    /// depend on the traffic the other way.
+    to_board: FaultDice,
+    to_host: FaultDice,
     host_bytes: u64,
     reset_button: Option<Arc<AtomicBool>>,
     wire: Wire,
@@ -82,43 +120,12 @@ impl<T: ByteStream> FaultyStream<T> {
         Self {
             inner,
             plan,
-            rng: seed ^ 0x9e37_79b9_7f4a_7c15,
+            to_board: FaultDice(seed ^ 0x9e37_79b9_7f4a_7c15),
+            to_host: FaultDice(seed ^ 0x6a09_e667_f3bc_c908),
             host_bytes: 0,
             reset_button,
             wire: Wire::Connected,
             scratch: Vec::new(),
-        }
-    }
-
-    /// SplitMix64: small, seedable, good enough to place faults.
-    fn next_u64(&mut self) -> u64 {
-        self.rng = self.rng.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.rng;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-
-    fn chance(&mut self, p: f64) -> bool {
-        p > 0.0 && (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64 <= p
-    }
-
-    /// Applies the per-byte faults to `bytes`, appending to `out`.
-    fn mangle(&mut self, bytes: &[u8], out: &mut Vec<u8>) {
-        let rates = self.plan.rates;
-        for &b in bytes {
-            if self.chance(rates.drop) {
-                continue;
-            }
-            let b = if self.chance(rates.corrupt) {
-                b ^ (1 << (self.next_u64() % 8))
-            } else {
-                b
-            };
-            out.push(b);
-            if self.chance(rates.duplicate) {
-                out.push(b);
-            }
         }
     }
 }
@@ -136,12 +143,12 @@ impl<T: ByteStream> Read for FaultyStream<T> {
                 std::thread::sleep(Duration::from_millis(1));
                 let len = out.len().min(12);
                 for b in &mut out[..len] {
-                    *b = self.next_u64() as u8;
+                    *b = self.to_host.next_u64() as u8;
                 }
                 return Ok(len);
             }
         }
-        if self.chance(self.plan.rates.delay) {
+        if self.to_host.chance(self.plan.rates.delay) {
             std::thread::sleep(Duration::from_millis(self.plan.rates.delay_ms));
         }
         // Read at most half, so a duplicated byte always has room.
@@ -149,7 +156,8 @@ impl<T: ByteStream> Read for FaultyStream<T> {
         let mut raw = vec![0u8; room];
         let n = self.inner.read(&mut raw)?;
         let mut mangled = Vec::with_capacity(2 * n);
-        self.mangle(raw.get(..n).unwrap_or_default(), &mut mangled);
+        self.to_host
+            .mangle(&self.plan.rates, raw.get(..n).unwrap_or_default(), &mut mangled);
         if n > 0 && mangled.is_empty() {
             return Err(ErrorKind::TimedOut.into());
         }
@@ -183,7 +191,7 @@ impl<T: ByteStream> Write for FaultyStream<T> {
         }
         let mut mangled = std::mem::take(&mut self.scratch);
         mangled.clear();
-        self.mangle(bytes, &mut mangled);
+        self.to_board.mangle(&self.plan.rates, bytes, &mut mangled);
         let result = self.inner.write_all(&mangled);
         self.scratch = mangled;
         result.map(|()| bytes.len())
