@@ -229,6 +229,16 @@ pub fn open_link(
             };
             let options = SerialOptions::fitted(Some(*baud), snapshot_every_ticks);
             let mut link = SerialLink::over(line(opened, None)?, options)?;
+            // A board on USB that re-enumerates comes back under its name
+            // (without the scenario's [faults]: they were for the first).
+            let (name, baud) = (port.clone(), *baud);
+            link.set_reconnect(Box::new(move || {
+                let port = serialport::new(&name, baud)
+                    .open()
+                    .map_err(std::io::Error::other)?;
+                let port = serial::polled(port).map_err(std::io::Error::other)?;
+                Ok(Box::new(port) as Box<dyn ByteStream>)
+            }));
             if let Some(table) = table {
                 link.set_defmt_table(table);
             }

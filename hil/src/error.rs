@@ -180,6 +180,9 @@ impl RigError {
             Self::Link(crate::link::LinkError::Silent { .. }) => Some(
                 "check the board is powered, flashed and on the port named by --backend serial:PORT[@BAUD]".into(),
             ),
+            Self::Link(crate::link::LinkError::PortGone { .. }) => Some(
+                "plug the board back in, or check that its port keeps its name; the record up to the fault is kept".into(),
+            ),
             Self::Link(crate::link::LinkError::PortLost(_)) => Some(
                 "the port went away: check the cable, or that the board emulator is still running".into(),
             ),

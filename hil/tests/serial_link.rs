@@ -121,6 +121,7 @@ fn faulty_run(
     let dir = out_dir(name);
     let options_serial = SerialOptions {
         give_up_after_ms: 2_000,
+        replug_wait_ms: 1_000,
         ..SerialOptions::fitted(None, 50)
     };
     let mut link = SerialLink::over(Box::new(stream), options_serial).expect("hello");
@@ -293,6 +294,30 @@ fn a_cut_board_ends_the_run_with_exit_3_and_a_record_up_to_the_cut() {
     };
     if let Some(text) = assert_a_lost_board_ends_the_run_cleanly("cut", plan) {
         assert!(text.contains("(0 damaged frames"), "{text}");
+    }
+}
+
+#[test]
+fn a_port_that_goes_away_and_comes_back_resumes_to_the_native_hash() {
+    let plan = FaultPlan {
+        unplug_after_host_bytes: Some(6_000),
+        unplugged_ms: 300,
+        ..FaultPlan::default()
+    };
+    if let Some(line) = assert_the_line_changes_nothing("replug", plan) {
+        assert_eq!(line.replugs, 1, "{line:?}");
+    }
+}
+
+#[test]
+fn a_port_that_stays_away_ends_the_run_with_exit_3_and_a_record_up_to_it() {
+    let plan = FaultPlan {
+        unplug_after_host_bytes: Some(6_000),
+        unplugged_ms: 600_000,
+        ..FaultPlan::default()
+    };
+    if let Some(text) = assert_a_lost_board_ends_the_run_cleanly("unplugged", plan) {
+        assert!(text.contains("did not come back within 1000 ms"), "{text}");
     }
 }
 

@@ -11,12 +11,14 @@
 //! Invariants: with every rate at zero and no reset or cut scheduled it
 //! passes bytes through unchanged; a cut wire stays cut (writes vanish,
 //! reads time out); a babbling board stays babbling (writes vanish, reads
-//! give random bytes); delays only sleep, they never reorder bytes.
+//! give random bytes); an unplugged port fails every read, write and
+//! flush until its time is up; delays only sleep, they never reorder
+//! bytes.
 
 use std::io::{ErrorKind, Read, Write};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use super::serial::ByteStream;
 
@@ -48,6 +50,12 @@ pub struct FaultPlan {
     /// From this many host bytes on, the board only babbles: every read
     /// gives random bytes and nothing the host writes reaches it.
     pub babble_after_host_bytes: Option<u64>,
+    /// Pull the plug once the host has written this many bytes: every
+    /// read and write fails, as on a port that went away, for
+    /// [`FaultPlan::unplugged_ms`]; then the port is back.
+    pub unplug_after_host_bytes: Option<u64>,
+    /// How long the port stays away, milliseconds.
+    pub unplugged_ms: u64,
 }
 
 /// Where the line stands.
@@ -56,6 +64,22 @@ enum Wire {
     Connected,
     Cut,
     Babbling,
+    Unplugged { until: Instant },
+}
+
+impl Wire {
+    /// Where it stands now: an unplugged port comes back when its time
+    /// is up.
+    fn now(self) -> Self {
+        match self {
+            Wire::Unplugged { until } if Instant::now() >= until => Wire::Connected,
+            w => w,
+        }
+    }
+}
+
+fn gone() -> std::io::Error {
+    std::io::Error::new(ErrorKind::BrokenPipe, "the port went away")
 }
 
 /// SplitMix64: small, seedable, good enough to place faults.
@@ -132,8 +156,13 @@ impl<T: ByteStream> FaultyStream<T> {
 
 impl<T: ByteStream> Read for FaultyStream<T> {
     fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
+        self.wire = self.wire.now();
         match self.wire {
             Wire::Connected => {}
+            Wire::Unplugged { .. } => {
+                std::thread::sleep(Duration::from_millis(5));
+                return Err(gone());
+            }
             Wire::Cut => {
                 std::thread::sleep(Duration::from_millis(5));
                 return Err(ErrorKind::TimedOut.into());
@@ -156,8 +185,11 @@ impl<T: ByteStream> Read for FaultyStream<T> {
         let mut raw = vec![0u8; room];
         let n = self.inner.read(&mut raw)?;
         let mut mangled = Vec::with_capacity(2 * n);
-        self.to_host
-            .mangle(&self.plan.rates, raw.get(..n).unwrap_or_default(), &mut mangled);
+        self.to_host.mangle(
+            &self.plan.rates,
+            raw.get(..n).unwrap_or_default(),
+            &mut mangled,
+        );
         if n > 0 && mangled.is_empty() {
             return Err(ErrorKind::TimedOut.into());
         }
@@ -179,15 +211,22 @@ impl<T: ByteStream> Write for FaultyStream<T> {
             }
         }
         let reached = |at: Option<u64>| at.is_some_and(|at| self.host_bytes >= at);
+        self.wire = self.wire.now();
         if self.wire == Wire::Connected {
             if reached(self.plan.cut_after_host_bytes) {
                 self.wire = Wire::Cut;
             } else if reached(self.plan.babble_after_host_bytes) {
                 self.wire = Wire::Babbling;
+            } else if reached(self.plan.unplug_after_host_bytes) {
+                self.plan.unplug_after_host_bytes = None;
+                let until = Instant::now() + Duration::from_millis(self.plan.unplugged_ms);
+                self.wire = Wire::Unplugged { until };
             }
         }
-        if self.wire != Wire::Connected {
-            return Ok(bytes.len());
+        match self.wire {
+            Wire::Connected => {}
+            Wire::Unplugged { .. } => return Err(gone()),
+            Wire::Cut | Wire::Babbling => return Ok(bytes.len()),
         }
         let mut mangled = std::mem::take(&mut self.scratch);
         mangled.clear();
@@ -198,8 +237,11 @@ impl<T: ByteStream> Write for FaultyStream<T> {
     }
 
     fn flush(&mut self) -> std::io::Result<()> {
-        if self.wire != Wire::Connected {
-            return Ok(());
+        self.wire = self.wire.now();
+        match self.wire {
+            Wire::Connected => {}
+            Wire::Unplugged { .. } => return Err(gone()),
+            Wire::Cut | Wire::Babbling => return Ok(()),
         }
         self.inner.flush()
     }

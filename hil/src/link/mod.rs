@@ -100,6 +100,15 @@ pub enum LinkError {
     /// The port failed or closed (a cable pulled, a board process gone).
     #[error("the serial port was lost")]
     PortLost(#[source] std::io::Error),
+    /// The port went away and did not come back in time.
+    #[error("the port went away and did not come back within {waited_ms} ms")]
+    PortGone {
+        /// How long the host waited, milliseconds.
+        waited_ms: u64,
+        /// The failure that took it away.
+        #[source]
+        source: std::io::Error,
+    },
     /// The board refused a message it should have taken.
     #[error("the board refused a message: {code:?} (context {context})")]
     BoardRefused {

@@ -65,6 +65,10 @@ pub struct SerialOptions {
     /// How long one exchange may go without progress before the board
     /// counts as lost, milliseconds.
     pub give_up_after_ms: u64,
+    /// How long a port that went away (a pulled cable, a board that
+    /// re-enumerates) may stay away before the run ends, milliseconds; 0
+    /// ends it at once.
+    pub replug_wait_ms: u64,
     /// Ticks between the host's life-state snapshots (the scenario's
     /// snapshot period); a board reset falls back to the latest one.
     pub snapshot_every_ticks: u32,
@@ -75,6 +79,7 @@ impl Default for SerialOptions {
         Self {
             reply_timeout_ms: 200,
             give_up_after_ms: 5_000,
+            replug_wait_ms: 0,
             snapshot_every_ticks: 600,
         }
     }
@@ -83,7 +88,8 @@ impl Default for SerialOptions {
 impl SerialOptions {
     /// Options whose reply timeout fits a line of `baud` (`None`: a
     /// pseudo-terminal, as fast as memory): 10 ms for the board to answer
-    /// plus twice the time the largest frame takes there and back.
+    /// plus twice the time the largest frame takes there and back; a port
+    /// that goes away may come back within 30 s.
     pub fn fitted(baud: Option<u32>, snapshot_every_ticks: u32) -> Self {
         let wire_ms = baud.map_or(0, |baud| {
             let bits = 2 * MAX_FRAME_LEN as u64 * 10;
@@ -91,6 +97,7 @@ impl SerialOptions {
         });
         Self {
             reply_timeout_ms: 10 + wire_ms,
+            replug_wait_ms: 30_000,
             snapshot_every_ticks,
             ..Self::default()
         }
@@ -135,6 +142,9 @@ pub struct SerialStats {
     pub board_resets: u64,
     /// Snapshots taken from the board.
     pub snapshots: u64,
+    /// Times the port went away and came back.
+    #[serde(default)]
+    pub replugs: u64,
     /// Log lines and defmt frames the board sent.
     pub logs: u64,
 }
@@ -145,6 +155,12 @@ enum PendingLog {
     Text(LogLevel, String),
     Defmt(Vec<u8>),
 }
+
+/// Re-opens a port that went away: a new stream with short read timeouts.
+pub type Reconnect = Box<dyn FnMut() -> std::io::Result<Box<dyn ByteStream>> + Send>;
+
+/// How often a port that went away is tried again.
+const REPLUG_POLL: Duration = Duration::from_millis(50);
 
 /// Read granularity of the port: short, so deadlines are kept closely.
 const POLL_TIMEOUT: Duration = Duration::from_millis(5);
@@ -167,6 +183,8 @@ pub struct SerialLink {
     options: SerialOptions,
     /// The longest chunk a transfer sends or asks for now; follows the line.
     chunk_len: usize,
+    /// Re-opens the port after it went away, if its owner can.
+    reconnect: Option<Reconnect>,
     rx: FrameAccumulator<MAX_FRAME_LEN>,
     pending: Vec<u8>,
     pending_at: usize,
@@ -217,6 +235,7 @@ impl SerialLink {
             },
             rx: FrameAccumulator::new(),
             chunk_len: CHUNK_LEN,
+            reconnect: None,
             pending: vec![0; 256],
             pending_at: 0,
             hello: Hello {
@@ -294,10 +313,14 @@ impl SerialLink {
         let mut frame = [0u8; MAX_FRAME_LEN];
         let len = wire::encode_host_message(message, &mut frame).map_err(LinkError::Encode)?;
         let bytes = frame.get(..len).unwrap_or_default();
-        self.stream
-            .write_all(bytes)
-            .and_then(|()| self.stream.flush())
-            .map_err(LinkError::PortLost)
+        let write = |stream: &mut Box<dyn ByteStream>| {
+            stream.write_all(bytes).and_then(|()| stream.flush())
+        };
+        if let Err(e) = write(&mut self.stream) {
+            self.replug(e)?;
+            write(&mut self.stream).map_err(LinkError::PortLost)?;
+        }
+        Ok(())
     }
 
     /// The next message, a damaged frame, or nothing by `deadline`.
@@ -332,10 +355,12 @@ impl SerialLink {
             match self.stream.read(&mut self.pending) {
                 Ok(0) => {
                     self.pending.clear();
-                    return Err(LinkError::PortLost(std::io::Error::new(
+                    // Back again, the answer is asked for again.
+                    self.replug(std::io::Error::new(
                         ErrorKind::UnexpectedEof,
                         "the port closed",
-                    )));
+                    ))?;
+                    return Ok(Incoming::TimedOut);
                 }
                 Ok(n) => self.pending.truncate(n),
                 Err(e)
@@ -348,10 +373,56 @@ impl SerialLink {
                 }
                 Err(e) => {
                     self.pending.clear();
-                    return Err(LinkError::PortLost(e));
+                    self.replug(e)?;
+                    return Ok(Incoming::TimedOut);
                 }
             }
         }
+    }
+
+    /// The port failed with `error`: waits up to
+    /// [`SerialOptions::replug_wait_ms`] for it to come back (re-opened by
+    /// the [`Reconnect`] given, else the same stream flushing again), then
+    /// reads afresh. A port that flaps is bounded by the exchange's
+    /// [`SerialOptions::give_up_after_ms`].
+    fn replug(&mut self, error: std::io::Error) -> Result<(), LinkError> {
+        let wait = Duration::from_millis(self.options.replug_wait_ms);
+        if wait.is_zero() {
+            return Err(LinkError::PortLost(error));
+        }
+        let gone = Instant::now();
+        loop {
+            if gone.elapsed() >= wait {
+                return Err(LinkError::PortGone {
+                    waited_ms: self.options.replug_wait_ms,
+                    source: error,
+                });
+            }
+            std::thread::sleep(REPLUG_POLL);
+            let back = match &mut self.reconnect {
+                Some(open) => match open() {
+                    Ok(stream) => {
+                        self.stream = stream;
+                        true
+                    }
+                    Err(_) => false,
+                },
+                None => self.stream.flush().is_ok(),
+            };
+            if back {
+                self.stats.replugs += 1;
+                self.pending.clear();
+                self.pending_at = 0;
+                self.rx.clear();
+                return Ok(());
+            }
+        }
+    }
+
+    /// Re-opens the port with `reconnect` when it goes away (a board on
+    /// USB that re-enumerates comes back under the same name).
+    pub fn set_reconnect(&mut self, reconnect: Reconnect) {
+        self.reconnect = Some(reconnect);
     }
 
     /// Sends `message` until the board answers with a hello.

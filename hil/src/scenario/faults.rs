@@ -34,6 +34,9 @@ pub(crate) struct RawFaults {
     reset_after_host_bytes: Option<u64>,
     cut_after_host_bytes: Option<u64>,
     babble_after_host_bytes: Option<u64>,
+    unplug_after_host_bytes: Option<u64>,
+    #[serde(default)]
+    unplugged_ms: u64,
 }
 
 impl RawFaults {
@@ -74,6 +77,8 @@ impl RawFaults {
             reset_after_host_bytes: self.reset_after_host_bytes,
             cut_after_host_bytes: self.cut_after_host_bytes,
             babble_after_host_bytes: self.babble_after_host_bytes,
+            unplug_after_host_bytes: self.unplug_after_host_bytes,
+            unplugged_ms: self.unplugged_ms,
         })
     }
 }
