@@ -6,21 +6,37 @@
 #
 # Each task runs `rig sweep --shard $INDEX/$COUNT` into its own folder, so
 # tasks share nothing but the file system; a task that is preempted and
-# requeued resumes past the runs it finished. Set SLURM_OPTS for the
-# partition, account and time limit of your cluster.
+# requeued resumes past the runs it finished, and appends to its log. Set
+# SLURM_OPTS for the partition, account and time limit of your cluster,
+# CPUS_PER_TASK for the runs each task makes at once (default 2).
+#
+# A shard that fails cancels the merge (its dependency can never be met);
+# its log says why, and once it is re-run `rig merge OUT/shard-* --out
+# OUT/report` merges by hand.
 set -euo pipefail
-sweep=${1:?usage: slurm.sh SWEEP.toml OUT_DIR SHARDS}
-out=${2:?usage: slurm.sh SWEEP.toml OUT_DIR SHARDS}
-shards=${3:?usage: slurm.sh SWEEP.toml OUT_DIR SHARDS}
+usage="usage: slurm.sh SWEEP.toml OUT_DIR SHARDS"
+sweep=${1:?$usage}
+out=${2:?$usage}
+shards=${3:?$usage}
 rig=${RIG:-target/release/rig}
+cpus=${CPUS_PER_TASK:-2}
 mkdir -p "$out/logs"
 
-array=$(sbatch --parsable ${SLURM_OPTS:-} \
-  --job-name=rig-sweep --array="1-$shards" --cpus-per-task=2 --requeue \
-  --output="$out/logs/shard-%a.log" \
-  --wrap="$rig sweep $sweep --out $out/shard-\$SLURM_ARRAY_TASK_ID --shard \$SLURM_ARRAY_TASK_ID/$shards --jobs \$SLURM_CPUS_PER_TASK --quiet")
+# The commands as sbatch's wrapper shell reads them, paths quoted.
+q() { printf '%q' "$1"; }
+task="$(q "$rig") sweep $(q "$sweep") --out $(q "$out")/shard-\$SLURM_ARRAY_TASK_ID"
+task+=" --shard \$SLURM_ARRAY_TASK_ID/$shards --jobs \$SLURM_CPUS_PER_TASK --quiet"
+merge="$(q "$rig") merge $(q "$out")/shard-* --out $(q "$out")/report"
 
+# SLURM_OPTS is a list of options, split on spaces on purpose.
+# shellcheck disable=SC2086
+array=$(sbatch --parsable ${SLURM_OPTS:-} \
+  --job-name=rig-sweep --array="1-$shards" --cpus-per-task="$cpus" --requeue \
+  --open-mode=append --output="$out/logs/shard-%a.log" \
+  --wrap="$task")
+
+# shellcheck disable=SC2086
 sbatch ${SLURM_OPTS:-} --job-name=rig-merge --dependency="afterok:$array" \
-  --output="$out/logs/merge.log" \
-  --wrap="$rig merge $out/shard-* --out $out/report"
+  --kill-on-invalid-dep=yes --output="$out/logs/merge.log" \
+  --wrap="$merge"
 echo "submitted array $array ($shards shards); the merge writes $out/report"
