@@ -210,8 +210,9 @@ pub struct SerialLink {
 #[allow(clippy::large_enum_variant)]
 enum Incoming {
     Message(BoardMessage<ACTUATORS>),
-    Garbage,
-    TimedOut,
+    /// Nothing usable came by the deadline: no answer, a damaged one, or
+    /// the board's word that our frame arrived damaged. Send again.
+    Unanswered,
 }
 
 impl SerialLink {
@@ -332,15 +333,19 @@ impl SerialLink {
                     Accumulated::Pending => {}
                     Accumulated::Overflow => {
                         self.stats.bad_frames += 1;
-                        return Ok(Incoming::Garbage);
+                        return Ok(Incoming::Unanswered);
                     }
                     Accumulated::Frame(_) => {
                         return Ok(
                             match wire::decode_board_message::<ACTUATORS>(self.rx.frame_mut()) {
+                                Ok(BoardMessage::Error {
+                                    code: ErrorCode::BadFrame,
+                                    ..
+                                }) => Incoming::Unanswered,
                                 Ok(m) => Incoming::Message(m),
                                 Err(_) => {
                                     self.stats.bad_frames += 1;
-                                    Incoming::Garbage
+                                    Incoming::Unanswered
                                 }
                             },
                         );
@@ -348,7 +353,7 @@ impl SerialLink {
                 }
             }
             if Instant::now() >= deadline {
-                return Ok(Incoming::TimedOut);
+                return Ok(Incoming::Unanswered);
             }
             self.pending.resize(256, 0);
             self.pending_at = 0;
@@ -360,7 +365,7 @@ impl SerialLink {
                         ErrorKind::UnexpectedEof,
                         "the port closed",
                     ))?;
-                    return Ok(Incoming::TimedOut);
+                    return Ok(Incoming::Unanswered);
                 }
                 Ok(n) => self.pending.truncate(n),
                 Err(e)
@@ -374,7 +379,7 @@ impl SerialLink {
                 Err(e) => {
                     self.pending.clear();
                     self.replug(e)?;
-                    return Ok(Incoming::TimedOut);
+                    return Ok(Incoming::Unanswered);
                 }
             }
         }
@@ -438,12 +443,8 @@ impl SerialLink {
             let deadline = Instant::now() + self.reply_timeout();
             loop {
                 match self.next(deadline)? {
-                    Incoming::TimedOut | Incoming::Garbage => break,
+                    Incoming::Unanswered => break,
                     Incoming::Message(BoardMessage::Hello(h)) => return Ok(h),
-                    Incoming::Message(BoardMessage::Error {
-                        code: ErrorCode::BadFrame,
-                        ..
-                    }) => break,
                     // A late answer to a sensor frame sent before the reset.
                     Incoming::Message(BoardMessage::Error {
                         code: ErrorCode::NotConfigured,
@@ -541,12 +542,7 @@ impl SerialLink {
             let deadline = Instant::now() + self.reply_timeout();
             loop {
                 match self.next(deadline)? {
-                    Incoming::TimedOut
-                    | Incoming::Garbage
-                    | Incoming::Message(BoardMessage::Error {
-                        code: ErrorCode::BadFrame,
-                        ..
-                    }) => {
+                    Incoming::Unanswered => {
                         self.shorter_chunks();
                         break;
                     }
@@ -617,12 +613,7 @@ impl SerialLink {
             let deadline = Instant::now() + self.reply_timeout();
             loop {
                 match self.next(deadline)? {
-                    Incoming::TimedOut
-                    | Incoming::Garbage
-                    | Incoming::Message(BoardMessage::Error {
-                        code: ErrorCode::BadFrame,
-                        ..
-                    }) => {
+                    Incoming::Unanswered => {
                         self.shorter_chunks();
                         break;
                     }
@@ -681,12 +672,7 @@ impl SerialLink {
             let deadline = Instant::now() + self.reply_timeout();
             loop {
                 match self.next(deadline)? {
-                    Incoming::TimedOut
-                    | Incoming::Garbage
-                    | Incoming::Message(BoardMessage::Error {
-                        code: ErrorCode::BadFrame,
-                        ..
-                    }) => break,
+                    Incoming::Unanswered => break,
                     Incoming::Message(BoardMessage::Action(a)) if a.seq == seq => {
                         return Ok(Exchange::Answered(a));
                     }
@@ -906,7 +892,7 @@ impl Link for SerialLink {
             let deadline = Instant::now() + self.reply_timeout();
             loop {
                 match self.next(deadline).ok()? {
-                    Incoming::TimedOut | Incoming::Garbage => break,
+                    Incoming::Unanswered => break,
                     Incoming::Message(BoardMessage::Statistics(health)) => return Some(health),
                     Incoming::Message(BoardMessage::Error { .. }) => break,
                     Incoming::Message(m) => self.note(&m),
