@@ -131,9 +131,10 @@ fn faulty_run(
     Some((dir, outcome))
 }
 
-/// The native run's record and state hash, for the faulty runs to match.
-fn native_reference() -> (Vec<emergent_hil::record::RecordedFrame>, String) {
-    let clean = out_dir("clean");
+/// The native run's record and state hash, for the faulty run `name` to
+/// match (each test writes its own, since tests run at once).
+fn native_reference(name: &str) -> (Vec<emergent_hil::record::RecordedFrame>, String) {
+    let clean = out_dir(&format!("{name}-native"));
     let mut native = NativeLink::new(600).expect("native link");
     let a = lockstep::run(
         &dock_approach(10.0),
@@ -147,7 +148,7 @@ fn native_reference() -> (Vec<emergent_hil::record::RecordedFrame>, String) {
 /// A run through `plan` gives the native actions and hash, every tick
 /// once; returns the line figures of its summary.
 fn assert_the_line_changes_nothing(name: &str, plan: FaultPlan) -> Option<SerialStats> {
-    let (want, hash) = native_reference();
+    let (want, hash) = native_reference(name);
     let (dir, outcome) = faulty_run(name, plan)?;
     let b = outcome.expect("the run survives the faults");
     let got = frames(&dir);
