@@ -881,9 +881,9 @@ impl Link for SerialLink {
         Some(self.stats)
     }
 
-    /// Asks the board's agent for its statistics message; a board that does
-    /// not answer within the retries leaves the figures unknown (the next
-    /// tick then finds out whether the line is gone).
+    /// Asks the board's agent for its statistics message; a board that
+    /// refuses, or does not answer within the retries, leaves the figures
+    /// unknown (the next tick then finds out whether the line is gone).
     fn memory_health(&mut self) -> Option<MemoryHealth> {
         let mut patience = Patience::new();
         loop {
@@ -894,7 +894,9 @@ impl Link for SerialLink {
                 match self.next(deadline).ok()? {
                     Incoming::Unanswered => break,
                     Incoming::Message(BoardMessage::Statistics(health)) => return Some(health),
-                    Incoming::Message(BoardMessage::Error { .. }) => break,
+                    // A refusal is the board's answer: asking again for
+                    // the rest of the patience would only stall the run.
+                    Incoming::Message(BoardMessage::Error { .. }) => return None,
                     Incoming::Message(m) => self.note(&m),
                 }
             }
