@@ -9,9 +9,11 @@
 use std::path::{Path, PathBuf};
 
 use emergent_firmware::board::reference_couplings::reference_config;
+use emergent_firmware::fixed_point::Fx;
 use emergent_firmware::life_state;
 use emergent_firmware::organism::coupling::Variable;
 use emergent_firmware::organism::spatial_memory::PLACE_CELLS;
+use emergent_firmware::organism::taxis::MirrorPairs;
 
 use crate::error::RigError;
 use crate::input_file;
@@ -73,6 +75,22 @@ pub struct LifeReport {
     pub physiology: Vec<(String, f64)>,
     /// How its memory is doing (live entries, contexts, places).
     pub memory: crate::signals::MemoryFigures,
+    /// What the taxis actor learned to steer by: its non-zero weights.
+    pub taxis: Vec<TaxisWeight>,
+}
+
+/// One learned taxis weight: how much an actuator moves per unit of a
+/// mirrored pair's imbalance (left minus right), while a drive is in charge.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TaxisWeight {
+    /// The variable in charge (`none` when no drive is).
+    pub context: String,
+    /// The actuator's channel name.
+    pub actuator: String,
+    /// The pair, as `left−right` channel names.
+    pub pair: String,
+    /// The weight, actuator units (−1..1 of its range) per unit imbalance.
+    pub weight: f64,
 }
 
 /// Reads and restores the life at `path` into the reference body.
@@ -98,7 +116,32 @@ pub fn inspect(path: &Path) -> Result<LifeReport, RigError> {
         .map_err(|e| RigError::Body(format!("{e:?}")))?;
     let restored = life_state::restore(&mut *organism, &mut &blob[..]).map_err(damaged)?;
     let life = organism.life();
+    let schema = &config.schema;
+    let descriptors: Vec<u32> = schema.sensors.iter().map(|c| c.descriptor_hash()).collect();
+    let pairs = MirrorPairs::of(&schema.sensors, &descriptors);
+    let mut taxis = Vec::new();
+    for (c, per_actuator) in life.taxis.weights.iter().enumerate() {
+        let context = match c.checked_sub(1) {
+            Some(v) => VARIABLES[v].to_owned(),
+            None => "none".to_owned(),
+        };
+        for (actuator, weights) in schema.actuators.iter().zip(per_actuator) {
+            for ((l, r), w) in pairs.pairs().iter().zip(weights) {
+                if *w == Fx::ZERO {
+                    continue;
+                }
+                let name = |i: &u8| schema.sensors[usize::from(*i)].name.as_str();
+                taxis.push(TaxisWeight {
+                    context: context.clone(),
+                    actuator: actuator.name.as_str().to_owned(),
+                    pair: format!("{}−{}", name(l), name(r)),
+                    weight: w.to_num::<f64>(),
+                });
+            }
+        }
+    }
     Ok(LifeReport {
+        taxis,
         version: header.version,
         sequence: header.sequence,
         fingerprint: header.fingerprint,

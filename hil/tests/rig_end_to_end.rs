@@ -286,6 +286,32 @@ fn a_life_carries_across_two_runs_and_the_second_starts_where_the_first_ended() 
     assert_eq!(second_age, 200, "the second life went on from the first");
     assert!(second_memory >= first_memory.min(1));
     assert_eq!(rig(&["life", "inspect", &l]), exit::SUCCESS);
+    let report = emergent_hil::life::inspect(&life).expect("inspects");
+    let mut o = Box::new(emergent_hil::link::native::NativeOrganism::new());
+    o.configure(&emergent_firmware::board::reference_couplings::reference_config(0).unwrap())
+        .unwrap();
+    life_state::restore(&mut *o, &mut &std::fs::read(&life).unwrap()[..]).unwrap();
+    let held = o.life().taxis.weights.iter().flatten().flatten();
+    let held: Vec<f64> = held
+        .filter(|w| w.to_bits() != 0)
+        .map(|w| w.to_num())
+        .collect();
+    assert!(
+        !held.is_empty(),
+        "ten seconds of life learned some steering"
+    );
+    let shown: Vec<f64> = report.taxis.iter().map(|w| w.weight).collect();
+    assert_eq!(
+        shown, held,
+        "the inspection shows every learned weight, in order"
+    );
+    let pairs = ["range_fl−range_fr", "light_l−light_r", "ir_l−ir_r"];
+    assert!(
+        report
+            .taxis
+            .iter()
+            .all(|w| pairs.contains(&w.pair.as_str()))
+    );
     assert_eq!(
         rig(&["replay", &b.join("telemetry.mcap").display().to_string()]),
         exit::SUCCESS,

@@ -81,6 +81,11 @@ impl MirrorPairs {
         usize::from(self.len)
     }
 
+    /// The (left, right) channel indices of each pair in use.
+    pub fn pairs(&self) -> &[(u8, u8)] {
+        &self.pairs[..self.len()]
+    }
+
     /// Whether the body has no mirrored pair.
     pub fn is_empty(&self) -> bool {
         self.len == 0

@@ -349,5 +349,16 @@ fn inspect(out: &mut Stdout, path: &Path) -> Result<u8, RigError> {
     for (name, value) in &life.physiology {
         out.line(format_args!("  {name:<12} {value:.3}"));
     }
+    if !life.taxis.is_empty() {
+        out.line(format_args!(
+            "  taxis        (in charge, actuator, pair left−right: weight)"
+        ));
+    }
+    for w in &life.taxis {
+        out.line(format_args!(
+            "    {:<10} {:<12} {:<24} {:+.3}",
+            w.context, w.actuator, w.pair, w.weight
+        ));
+    }
     Ok(exit::SUCCESS)
 }
