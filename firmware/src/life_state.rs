@@ -34,8 +34,9 @@ use serde::{Deserialize, Serialize};
 
 /// "EMLF", little-endian.
 pub const MAGIC: u32 = u32::from_le_bytes(*b"EMLF");
-/// Format version this build writes and reads.
-pub const VERSION: u16 = 3;
+/// Format version this build writes and reads (4: the advantage baseline
+/// in the core record).
+pub const VERSION: u16 = 4;
 /// Bytes of the fixed header.
 pub const HEADER_LEN: usize = 28;
 /// Largest encoded record; the read window and the writers' scratch.
@@ -166,6 +167,7 @@ struct CoreRecord<const A: usize> {
     relief_trend: [Fx; VARIABLES],
     previous_value: Fx,
     previous_in_charge: u8,
+    td_baseline: [Fx; CONTEXTS],
     effort: (Fx, Fx),
     rng: Rng,
     trace_head: u8,
@@ -252,6 +254,7 @@ pub fn encode_record<'b, const S: usize, const A: usize, const C: usize>(
                 relief_trend: life.relief_trend,
                 previous_value: life.previous_value,
                 previous_in_charge: life.previous_in_charge,
+                td_baseline: life.td_baseline,
                 effort: life.effort,
                 rng: life.rng,
                 trace_head: head,
@@ -533,6 +536,7 @@ fn apply<const S: usize, const A: usize, const C: usize>(
         life.previous_total_drive = core.previous_total_drive;
         life.relief_trend = core.relief_trend;
         life.previous_value = core.previous_value;
+        life.td_baseline = core.td_baseline.map(|b| b.clamp(-Fx::ONE, Fx::ONE));
         life.effort = core.effort;
         life.rng = core.rng;
         for (i, m) in map.iter().enumerate().take(ns) {

@@ -60,7 +60,7 @@ use params::{Ablations, OrganismParams};
 use physiology::{Physiology, PhysiologyGains, PhysiologyInputs, PhysiologyRates};
 use rng::Rng;
 use spatial_memory::{SpatialMemory, TdParams};
-use taxis::{MirrorPairs, Taxis};
+use taxis::{CONTEXTS, MirrorPairs, Taxis};
 
 /// The contingency capacity every board and the native link build with:
 /// 40 sets of 16 ways. At 640 a full memory's life-state blob fits the
@@ -144,6 +144,8 @@ struct Derived<const S: usize, const A: usize> {
     place_gain: Fx,
     change_gain: Fx,
     trend_gain: Fx,
+    /// Gain of the advantage baseline (0: none).
+    advantage_gain: Fx,
     /// Bit i set: channel i enters contingency keys.
     keyed: u32,
     /// The mirrored channel pairs the taxis actor steers by.
@@ -169,6 +171,7 @@ impl<const S: usize, const A: usize> Derived<S, A> {
             place_gain: ZERO,
             change_gain: ZERO,
             trend_gain: ZERO,
+            advantage_gain: ZERO,
             keyed: 0,
             pairs: MirrorPairs::NONE,
             fed: 0,
@@ -202,6 +205,11 @@ impl<const S: usize, const A: usize> Derived<S, A> {
             place_gain: filter_gain(p.place_tau_ticks),
             change_gain: filter_gain(p.change_mean_tau_ticks),
             trend_gain: filter_gain(p.trend_tau_ticks),
+            advantage_gain: if p.advantage_tau_ticks > ZERO {
+                filter_gain(p.advantage_tau_ticks)
+            } else {
+                ZERO
+            },
             keyed: config
                 .schema
                 .sensors
@@ -255,6 +263,9 @@ pub struct Life<const S: usize, const A: usize, const C: usize> {
     pub previous_in_charge: u8,
     /// The learned taxis.
     pub taxis: Taxis<A>,
+    /// Per taxis context: the running mean of the TD error, the baseline
+    /// the advantage is measured from.
+    pub td_baseline: [Fx; CONTEXTS],
     /// Energy and fatigue cost of last tick's action.
     pub effort: (Fx, Fx),
     /// The random stream.
@@ -285,6 +296,7 @@ impl<const S: usize, const A: usize, const C: usize> Life<S, A, C> {
             previous_value: ZERO,
             previous_in_charge: 0,
             taxis: Taxis::new(),
+            td_baseline: [ZERO; CONTEXTS],
             effort: (ZERO, ZERO),
             rng,
             memory: ContingencyMemory::new(),
@@ -620,13 +632,17 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
             .saturating_add(critic)
             .saturating_div(full)
             .clamp(-ONE, ONE);
+        // The advantage: the TD error above its running mean in the
+        // context the last action was taken in.
+        let actor_context = usize::from(life.previous_in_charge).min(CONTEXTS - 1);
+        let gain = if life.age > 0 { d.advantage_gain } else { ZERO };
+        let advantage = advantage(&mut life.td_baseline[actor_context], td_error, gain);
         if !frozen && life.age > 0 {
             life.traces
-                .credit(&mut life.memory, &d.traces, td_error, p.credit_rate);
+                .credit(&mut life.memory, &d.traces, advantage, p.credit_rate);
         }
         if !ab.no_taxis && life.age > 0 {
-            let context = usize::from(life.previous_in_charge);
-            life.taxis.learn(context, td_error, p.taxis_rate);
+            life.taxis.learn(actor_context, advantage, p.taxis_rate);
         }
         let in_charge_drive =
             in_charge(&drives, life.previous_in_charge, &life.relief_trend, d.fed);
@@ -723,6 +739,15 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
         };
         out
     }
+}
+
+/// The TD error above its running mean `baseline`, which then moves
+/// toward it by `gain` (0: no baseline, the raw TD error). A steady reward
+/// stops crediting within a few time constants; a change still counts.
+fn advantage(baseline: &mut Fx, td_error: Fx, gain: Fx) -> Fx {
+    let above = (td_error - *baseline).clamp(-ONE, ONE);
+    *baseline += (td_error - *baseline) * gain;
+    above
 }
 
 /// The variable in charge: the dominant drive, except that a need fed from
@@ -838,6 +863,33 @@ pub(crate) mod tests {
     }
 
     use crate::schema::ChannelName;
+
+    #[test]
+    fn a_steady_reward_stops_crediting_and_a_change_still_counts() {
+        let gain = filter_gain(Fx::lit("600"));
+        let mut baseline = ZERO;
+        let steady = Fx::lit("0.5");
+        let first = advantage(&mut baseline, steady, gain);
+        assert_eq!(first, steady, "the first of a new reward counts whole");
+        let mut last = first;
+        for _ in 0..6000 {
+            last = advantage(&mut baseline, steady, gain);
+        }
+        assert!(
+            last.abs() < Fx::lit("0.01"),
+            "after ten time constants: {last}"
+        );
+        let worse = advantage(&mut baseline, ZERO, gain);
+        assert!(
+            worse < Fx::lit("-0.49"),
+            "the reward's end reads as a loss: {worse}"
+        );
+
+        let mut none = ZERO;
+        for _ in 0..100 {
+            assert_eq!(advantage(&mut none, steady, ZERO), steady, "gain 0: raw");
+        }
+    }
 
     /// Current, voltage, bump, light: enough to exercise every transform.
     pub(crate) fn small_config(seed: u64) -> OrganismConfig<4, 2> {

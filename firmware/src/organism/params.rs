@@ -131,6 +131,13 @@ pub struct OrganismParams {
     pub taxis_trace: Fx,
     /// Largest taxis bias per actuator, as a share of its range.
     pub taxis_max: Fx,
+    /// Time constant of the running mean of the TD error in each context
+    /// (the variable in charge). Contingency credit and the taxis actor
+    /// learn from the TD error less that mean, the advantage: an hour on
+    /// the charger is a long run of steady reward, and credited raw it
+    /// pushed whatever action the noise happened to take there. 0: no
+    /// baseline, the raw TD error.
+    pub advantage_tau_ticks: Fx,
 }
 
 impl OrganismParams {
@@ -207,6 +214,11 @@ impl OrganismParams {
         // Biases add up in the AR(1) baseline to bias / (1 − ρ): 0.006 can
         // move a wheel by a fifth of its range.
         taxis_max: Fx::lit("0.006"),
+        // Off: with 600 (thirty seconds) the taxis actor learned to turn
+        // toward the beacon while hungry in 3 of 4 lives (without, it
+        // turned away), but self-docks did not rise: −0.08 per alive-hour
+        // [−0.27, +0.10] against none (tuning seeds 1–5, 12 h).
+        advantage_tau_ticks: Fx::ZERO,
     };
 }
 
@@ -230,6 +242,8 @@ pub struct ParamSpec {
 pub const FRACTION: (Fx, Fx) = (Fx::ZERO, Fx::ONE);
 /// The range of a time constant in ticks.
 pub const TAU: (Fx, Fx) = (Fx::lit("1"), Fx::lit("32767"));
+/// The range of a time constant that 0 switches off.
+const TAU_OR_OFF: (Fx, Fx) = (Fx::ZERO, Fx::lit("32767"));
 /// The range of a full scale that divides: never 0.
 const SCALE: (Fx, Fx) = (Fx::lit("0.0001"), Fx::ONE);
 
@@ -245,7 +259,7 @@ macro_rules! specs {
 }
 
 /// Every scalar parameter, with its range.
-pub const PARAMS: [ParamSpec; 33] = specs![
+pub const PARAMS: [ParamSpec; 34] = specs![
     persistence: FRACTION,
     noise_floor: FRACTION,
     noise_ceiling: FRACTION,
@@ -279,6 +293,7 @@ pub const PARAMS: [ParamSpec; 33] = specs![
     taxis_rate: FRACTION,
     taxis_trace: FRACTION,
     taxis_max: FRACTION,
+    advantage_tau_ticks: TAU_OR_OFF,
 ];
 
 /// Why parameters were refused.

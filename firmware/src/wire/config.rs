@@ -16,8 +16,9 @@ use super::WireError;
 use crate::organism::OrganismConfig;
 use postcard::take_from_bytes;
 
-/// Format tag of the configuration encoding this build writes and reads.
-pub const CONFIG_FORMAT: u8 = 1;
+/// Format tag of the configuration encoding this build writes and reads
+/// (2: `advantage_tau_ticks` in the parameters).
+pub const CONFIG_FORMAT: u8 = 2;
 
 /// Writes the canonical encoding of `config` into `out`; returns its length.
 pub fn encode_config<const S: usize, const A: usize>(

@@ -325,6 +325,7 @@ fn worst_config() -> OrganismConfig<S, A> {
         taxis_rate: low,
         taxis_trace: low,
         taxis_max: low,
+        advantage_tau_ticks: low,
     };
     c.ablations = Ablations {
         no_noise: true,
