@@ -290,3 +290,59 @@ fn a_sweep_killed_at_seeded_points_resumes_to_the_table_of_an_uninterrupted_one(
     assert_eq!(resumed, expected, "{landed} kills landed");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn homing_trials_time_each_start_with_the_life_and_as_a_newborn() {
+    let (dir, _) = workspace("homing");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let text = format!(
+        r#"
+[sweep]
+scenario = "{}"
+seeds = [1]
+duration_s = 10
+conditions = ["axis-docker", "full"]
+
+[sweep.set]
+"run.physics_hz" = 120
+
+[homing]
+trial_s = 90
+initial_soc = 0.35
+starts = [{{ x_m = 0.2, y_m = 0.1, yaw_deg = 180.0 }}, {{ x_m = 0.0, y_m = -0.1, yaw_deg = 175.0 }}]
+"#,
+        root.join("scenarios/dock-approach.toml").display()
+    );
+    let path = dir.join("homing.toml");
+    std::fs::write(&path, text).expect("write sweep");
+    let file = SweepFile::load(&path).expect("valid sweep file");
+    let out = dir.join("out");
+    let outcome = sweep::sweep(&file, &options(&out, 2, Shard::ALL)).expect("sweep runs");
+    assert_eq!((outcome.finished, outcome.failed.len()), (2, 0));
+    let read = |id: &str| Row::read(&Row::path(&out, id)).expect("row");
+    let trials = |row: &Row| match &row.outcome {
+        Outcome::Finished {
+            homing: Some(h), ..
+        } => h.clone(),
+        other => panic!("no homing trials: {other:?}"),
+    };
+    // The scripted beacon docker comes home from both starts, the same
+    // with a life as without (it has none).
+    let docker = trials(&read("axis-docker,seed=1"));
+    assert_eq!(docker.lived.len(), 2);
+    assert!(
+        docker
+            .lived
+            .iter()
+            .all(|t| t.is_some_and(|s| s > 0.0 && s < 90.0)),
+        "{docker:?}"
+    );
+    assert_eq!(docker.lived, docker.newborn);
+    let organism = trials(&read("full,seed=1"));
+    assert_eq!((organism.lived.len(), organism.newborn.len()), (2, 2));
+    let merged = sweep::merge(&[out], &dir.join("report")).expect("merge");
+    let docker = &merged.table.groups[0].figures;
+    assert_eq!(docker["homed_lived"].mean, 1.0);
+    assert_eq!(docker["homing_gain"].mean, 0.0);
+    let _ = std::fs::remove_dir_all(&dir);
+}

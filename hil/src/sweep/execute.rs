@@ -13,15 +13,16 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use indicatif::ProgressBar;
 
 use super::SweepError;
-use super::file::{History, SweepFile};
+use super::file::{History, Homing, SweepFile};
 use super::plan::{self, PlannedRun, Shard};
-use super::row::{Outcome, Row};
+use super::row::{HomingTrials, Outcome, Row};
 use crate::backend::native_link;
 use crate::error::RigError;
 use crate::lockstep::{self, Outputs, RunOptions};
 use crate::progress::Progress;
-use crate::record::read_recording;
+use crate::record::{Summary, read_recording};
 use crate::scenario::Scenario;
+use crate::scenario::seed::scenario_stream_seed;
 
 /// How a sweep runs.
 #[derive(Clone, Debug)]
@@ -95,7 +96,7 @@ pub fn sweep(sweep: &SweepFile, options: &SweepOptions) -> Result<SweepOutcome, 
     let total_ticks: u64 = jobs
         .iter()
         .filter_map(|j| j.scenario.as_ref().ok())
-        .map(|s| run_ticks(s, sweep.history.as_ref()))
+        .map(|s| run_ticks(s, sweep))
         .sum();
     let bar = crate::progress::bar(options.progress, total_ticks);
     say(
@@ -122,7 +123,7 @@ pub fn sweep(sweep: &SweepFile, options: &SweepOptions) -> Result<SweepOutcome, 
                     let outcome = match &job.scenario {
                         Ok(scenario) => {
                             let dir = options.out_dir.join("runs").join(&job.run.id);
-                            run_guarded(scenario, sweep.history.as_ref(), &dir, &bar)
+                            run_guarded(scenario, sweep, &dir, &bar)
                         }
                         Err(e) => Outcome::Failed {
                             error: format!("invalid scenario: {e}"),
@@ -176,11 +177,15 @@ fn say(bar: &ProgressBar, text: String) {
     }
 }
 
-/// Ticks a run takes, its probe included.
-fn run_ticks(scenario: &Scenario, history: Option<&History>) -> u64 {
+/// Ticks a run takes, its probe and homing trials included.
+fn run_ticks(scenario: &Scenario, sweep: &SweepFile) -> u64 {
     let hz = f64::from(scenario.run.tick_hz);
-    let probe_s = history.map_or(0.0, |h| h.probe_s);
-    ((scenario.run.duration_s + probe_s) * hz).round() as u64
+    let probe_s = sweep.history.as_ref().map_or(0.0, |h| h.probe_s);
+    let homing_s = sweep
+        .homing
+        .as_ref()
+        .map_or(0.0, |h| 2.0 * h.trial_s * h.starts.len() as f64);
+    ((scenario.run.duration_s + probe_s + homing_s) * hz).round() as u64
 }
 
 /// An error and its causes on one line.
@@ -195,15 +200,11 @@ fn chain(e: &dyn std::error::Error) -> String {
     text
 }
 
-/// One run and its probe; an error or a panic becomes a failed outcome.
-fn run_guarded(
-    scenario: &Scenario,
-    history: Option<&History>,
-    dir: &Path,
-    bar: &ProgressBar,
-) -> Outcome {
+/// One run, its probe and its homing trials; an error or a panic becomes
+/// a failed outcome.
+fn run_guarded(scenario: &Scenario, sweep: &SweepFile, dir: &Path, bar: &ProgressBar) -> Outcome {
     let result = std::panic::catch_unwind(AssertUnwindSafe(|| {
-        run_with_probe(scenario, history, dir, bar)
+        run_with_after_life(scenario, sweep, dir, bar)
     }));
     match result {
         Ok(Ok(outcome)) => outcome,
@@ -221,15 +222,16 @@ fn run_guarded(
     }
 }
 
-fn run_with_probe(
+fn run_with_after_life(
     scenario: &Scenario,
-    history: Option<&History>,
+    sweep: &SweepFile,
     dir: &Path,
     bar: &ProgressBar,
 ) -> Result<Outcome, RigError> {
     // A leftover of an interrupted attempt must not become this run's past.
     let _ = std::fs::remove_dir_all(dir);
     let life = dir.join("life.bin");
+    let keep_life = sweep.history.is_some() || sweep.homing.is_some();
     let mut link = native_link(scenario)?;
     let outcome = lockstep::run(
         scenario,
@@ -237,13 +239,17 @@ fn run_with_probe(
         &RunOptions {
             out_dir: dir.to_path_buf(),
             outputs: Outputs::SummaryOnly,
-            life: history.is_some().then(|| life.clone()),
+            life: keep_life.then(|| life.clone()),
             progress: Progress::Shared(bar.clone()),
             backend: "native".into(),
         },
     )?;
-    let probe = match history {
+    let probe = match &sweep.history {
         Some(h) => Some(probe(scenario, h, &life, &dir.join("probe"), bar)?),
+        None => None,
+    };
+    let homing = match &sweep.homing {
+        Some(h) => Some(homing(scenario, h, &life, &dir.join("homing"), bar)?),
         None => None,
     };
     // The summary is in the row; the folder only held the run's files.
@@ -251,7 +257,109 @@ fn run_with_probe(
     Ok(Outcome::Finished {
         summary: Box::new(outcome.summary),
         probe,
+        homing,
     })
+}
+
+/// A run after the life: the run's world with `overrides` and no rescues,
+/// perturbations or expectations, from a copy of `life` (a newborn
+/// without one), so the individual's own life file is never written.
+fn after_life(
+    scenario: &Scenario,
+    overrides: &[(&str, toml::Value)],
+    life: Option<&Path>,
+    dir: &Path,
+    outputs: Outputs,
+    bar: &ProgressBar,
+) -> Result<(Scenario, Summary), RigError> {
+    let mut table: toml::Table = toml::from_str(&scenario.source)
+        .map_err(|e| RigError::Body(format!("the run's scenario is not TOML: {e}")))?;
+    for key in ["rescue", "perturbations", "expectations"] {
+        table.remove(key);
+    }
+    for (key, value) in overrides {
+        plan::set_path(&mut table, key, value).map_err(RigError::Body)?;
+    }
+    let text = toml::to_string(&table)
+        .map_err(|e| RigError::Body(format!("the after-life scenario does not write: {e}")))?;
+    let after = Scenario::parse(&text, &format!("{} (after its life)", scenario.origin))?;
+    std::fs::create_dir_all(dir).map_err(|e| RigError::Output {
+        path: dir.to_path_buf(),
+        source: e,
+    })?;
+    let copy = match life {
+        Some(life) => {
+            let copy = dir.join("life.bin");
+            std::fs::copy(life, &copy).map_err(|e| RigError::Output {
+                path: copy.clone(),
+                source: e,
+            })?;
+            Some(copy)
+        }
+        None => None,
+    };
+    let mut link = native_link(&after)?;
+    let outcome = lockstep::run(
+        &after,
+        &mut *link,
+        &RunOptions {
+            out_dir: dir.to_path_buf(),
+            outputs,
+            life: copy,
+            progress: Progress::Shared(bar.clone()),
+            backend: "native".into(),
+        },
+    )?;
+    Ok((after, outcome.summary))
+}
+
+/// The homing trials: at each start pose, hungry and with no caretaker,
+/// with the life and as a newborn on the same trial seed; each trial's
+/// time to its first self-dock.
+fn homing(
+    scenario: &Scenario,
+    homing: &Homing,
+    life: &Path,
+    dir: &Path,
+    bar: &ProgressBar,
+) -> Result<HomingTrials, RigError> {
+    let mut trials = HomingTrials {
+        lived: Vec::new(),
+        newborn: Vec::new(),
+    };
+    for (k, start) in homing.starts.iter().enumerate() {
+        let seed = scenario_stream_seed(scenario.run.seed, &format!("homing-{k}")) >> 1;
+        let overrides = [
+            ("run.seed", toml::Value::Integer(seed as i64)),
+            ("run.duration_s", toml::Value::Float(homing.trial_s)),
+            (
+                "run.name",
+                toml::Value::String(format!("{}-homing-{k}", scenario.name)),
+            ),
+            (
+                "world.power.initial_soc",
+                toml::Value::Float(homing.initial_soc),
+            ),
+            ("world.robot.start.x_m", toml::Value::Float(start.x_m)),
+            ("world.robot.start.y_m", toml::Value::Float(start.y_m)),
+            (
+                "world.robot.start.yaw_deg",
+                toml::Value::Float(start.yaw_deg),
+            ),
+        ];
+        for (with_life, times) in [(Some(life), &mut trials.lived), (None, &mut trials.newborn)] {
+            let (_, summary) = after_life(
+                scenario,
+                &overrides,
+                with_life,
+                &dir.join(format!("{k}")),
+                Outputs::SummaryOnly,
+                bar,
+            )?;
+            times.push(summary.storyline.self_dock_spans_s.first().map(|s| s[0]));
+        }
+    }
+    Ok(trials)
 }
 
 /// The history probe: the individual's life, in the run's world with the
@@ -264,14 +372,8 @@ fn probe(
     dir: &Path,
     bar: &ProgressBar,
 ) -> Result<Vec<f32>, RigError> {
-    let mut table: toml::Table = toml::from_str(&scenario.source)
-        .map_err(|e| RigError::Body(format!("the run's scenario is not TOML: {e}")))?;
     let seed = i64::try_from(history.seed)
         .map_err(|_| RigError::Body("the probe seed is above 2^63".into()))?;
-    // No rescues, perturbations or expectations: their defaults.
-    for key in ["rescue", "perturbations", "expectations"] {
-        table.remove(key);
-    }
     let overrides = [
         ("run.seed", toml::Value::Integer(seed)),
         ("run.duration_s", toml::Value::Float(history.probe_s)),
@@ -281,34 +383,7 @@ fn probe(
         ),
         ("organism.ablations.no_noise", toml::Value::Boolean(true)),
     ];
-    for (key, value) in &overrides {
-        plan::set_path(&mut table, key, value).map_err(RigError::Body)?;
-    }
-    let text = toml::to_string(&table)
-        .map_err(|e| RigError::Body(format!("the probe scenario does not write: {e}")))?;
-    let probe = Scenario::parse(&text, &format!("{} (probe)", scenario.origin))?;
-    std::fs::create_dir_all(dir).map_err(|e| RigError::Output {
-        path: dir.to_path_buf(),
-        source: e,
-    })?;
-    // The probe must not write its own end back into the individual's life.
-    let probe_life = dir.join("life.bin");
-    std::fs::copy(life, &probe_life).map_err(|e| RigError::Output {
-        path: probe_life.clone(),
-        source: e,
-    })?;
-    let mut link = native_link(&probe)?;
-    lockstep::run(
-        &probe,
-        &mut *link,
-        &RunOptions {
-            out_dir: dir.to_path_buf(),
-            outputs: Outputs::All,
-            life: Some(probe_life),
-            progress: Progress::Shared(bar.clone()),
-            backend: "native".into(),
-        },
-    )?;
+    let (probe, _) = after_life(scenario, &overrides, Some(life), dir, Outputs::All, bar)?;
     let recording = read_recording(&dir.join("telemetry.mcap")).map_err(RigError::BadRecording)?;
     let config =
         probe.config::<{ crate::body_adapter::SENSORS }, { crate::body_adapter::ACTUATORS }>()?;

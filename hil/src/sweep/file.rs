@@ -22,6 +22,11 @@
 //!
 //! [history]                             # the matched-environment probe
 //! probe_s = 120
+//!
+//! [homing]                              # after each life: hungry and far
+//! trial_s = 900                         # from the dock, does it come back?
+//! initial_soc = 0.35
+//! starts = [{ x_m = 1.1, y_m = -1.1, yaw_deg = 90.0 }]
 //! ```
 //!
 //! Keys in `set` tables are dotted paths into the scenario (`"a.b.c" = v`,
@@ -58,7 +63,39 @@ pub struct SweepFile {
     pub axes: Vec<Axis>,
     /// The history probe, if asked for.
     pub history: Option<History>,
+    /// The homing trials, if asked for.
+    pub homing: Option<Homing>,
 }
+
+/// The homing trials, which measure whether a life learned its way back:
+/// after its life, each individual is put at each start pose, hungry, with
+/// no caretaker, once with its life and once as a newborn on the same
+/// trial seed. A trial comes home when the robot docks itself (reaches the
+/// pins from more than 1 m and holds them 60 s) before `trial_s`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Homing {
+    /// Length of each trial, simulated seconds.
+    pub trial_s: f64,
+    /// Charge at the start of each trial (below the hunger onset).
+    pub initial_soc: f64,
+    /// The start poses, one trial each.
+    pub starts: Vec<Start>,
+}
+
+/// A trial's start pose, as `[world.robot.start]` spells it.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Start {
+    /// Metres east of the room's centre.
+    pub x_m: f64,
+    /// Metres north of the room's centre.
+    pub y_m: f64,
+    /// Heading, degrees counter-clockwise from east.
+    pub yaw_deg: f64,
+}
+
+/// Start poses per homing test at most.
+const MAX_STARTS: usize = 64;
 
 /// One swept scenario key.
 #[derive(Clone, Debug, PartialEq)]
@@ -88,6 +125,15 @@ struct RawFile {
     #[serde(default)]
     axes: Vec<RawAxis>,
     history: Option<RawHistory>,
+    homing: Option<RawHoming>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawHoming {
+    trial_s: f64,
+    initial_soc: f64,
+    starts: Vec<Start>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -306,6 +352,7 @@ impl SweepFile {
             }
             None => None,
         };
+        let homing = raw.homing.map(|h| homing(h, invalid)).transpose()?;
         let folder = path.parent().unwrap_or(Path::new("."));
         Ok(SweepFile {
             name,
@@ -316,8 +363,53 @@ impl SweepFile {
             conditions: conds,
             axes,
             history,
+            homing,
         })
     }
+}
+
+/// Checks `[homing]`.
+fn homing(
+    h: RawHoming,
+    invalid: impl Fn(&str, String, &str) -> SweepError,
+) -> Result<Homing, SweepError> {
+    if !(h.trial_s.is_finite() && h.trial_s > 0.0) {
+        return Err(invalid(
+            "homing.trial_s",
+            format!("{} is not a positive length", h.trial_s),
+            "simulated seconds, e.g. trial_s = 900",
+        ));
+    }
+    if !(h.initial_soc > 0.0 && h.initial_soc <= 1.0) {
+        return Err(invalid(
+            "homing.initial_soc",
+            format!("{} is not a charge in (0, 1]", h.initial_soc),
+            "below the organism's hunger onset, e.g. initial_soc = 0.35",
+        ));
+    }
+    if h.starts.is_empty() || h.starts.len() > MAX_STARTS {
+        return Err(invalid(
+            "homing.starts",
+            format!("{} start poses", h.starts.len()),
+            "1 to 64 poses, e.g. starts = [{ x_m = 1.1, y_m = -1.1, yaw_deg = 90.0 }]",
+        ));
+    }
+    if let Some(i) = h
+        .starts
+        .iter()
+        .position(|s| ![s.x_m, s.y_m, s.yaw_deg].iter().all(|v| v.is_finite()))
+    {
+        return Err(invalid(
+            &format!("homing.starts[{i}]"),
+            "a coordinate is not a finite number".into(),
+            "metres and degrees",
+        ));
+    }
+    Ok(Homing {
+        trial_s: h.trial_s,
+        initial_soc: h.initial_soc,
+        starts: h.starts,
+    })
 }
 
 fn usable_name(name: &str) -> bool {
@@ -406,6 +498,18 @@ mod tests {
             (
                 "[sweep]\nscenario = \"a\"\nseeds = [1]\n[history]\nprobe_s = 0\n",
                 "history.probe_s",
+            ),
+            (
+                "[sweep]\nscenario = \"a\"\nseeds = [1]\n[homing]\ntrial_s = 60\ninitial_soc = 0.3\nstarts = []\n",
+                "homing.starts",
+            ),
+            (
+                "[sweep]\nscenario = \"a\"\nseeds = [1]\n[homing]\ntrial_s = 60\ninitial_soc = 1.5\nstarts = [{ x_m = 0, y_m = 0, yaw_deg = 0 }]\n",
+                "homing.initial_soc",
+            ),
+            (
+                "[sweep]\nscenario = \"a\"\nseeds = [1]\n[homing]\ntrial_s = 0\ninitial_soc = 0.3\nstarts = [{ x_m = 0, y_m = 0, yaw_deg = 0 }]\n",
+                "homing.trial_s",
             ),
             ("[sweep]\nscenario = \"a\"\nseeds = [1]\nsede = 2\n", ""),
         ];

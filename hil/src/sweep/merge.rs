@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 
 use super::SweepError;
 use super::conditions;
-use super::row::{Outcome, Row};
+use super::row::{HomingTrials, Outcome, Row};
 use crate::record::report::{STYLE, colour, escape, strip_xml_decl};
 use crate::record::storyline::Storyline;
 use crate::record::summary::{DAY_S, HOUR_S};
@@ -108,7 +108,7 @@ impl Estimate {
 }
 
 /// The figures of the table, in column order: key, heading, unit note.
-pub const FIGURES: [(&str, &str); 19] = [
+pub const FIGURES: [(&str, &str); 22] = [
     ("survival", "survival (no brownout)"),
     ("alive_h", "time alive (h)"),
     ("rescues_per_day", "rescues / day"),
@@ -134,6 +134,9 @@ pub const FIGURES: [(&str, &str); 19] = [
     ("coverage", "coverage"),
     ("visit_entropy", "visit entropy"),
     ("history_divergence", "history divergence"),
+    ("homed_lived", "homed from far after its life (share)"),
+    ("homed_newborn", "homed from far as a newborn (share)"),
+    ("homing_gain", "homed, life − newborn (share)"),
 ];
 
 /// One condition (with its axis values) over its seeds.
@@ -166,7 +169,7 @@ pub struct Group {
 /// the same seeds, beyond chance: in the first two, that it learns more
 /// over its life; in the last two, that it docks itself more often and
 /// needs fewer rescues (the lures matter, a mechanism helps).
-pub const PAIRED: [(&str, &str); 4] = [
+pub const PAIRED: [(&str, &str); 5] = [
     (
         "self_dock_rate_gain_per_h",
         "self-dock rate gain (2nd − 1st half), full − condition",
@@ -180,6 +183,10 @@ pub const PAIRED: [(&str, &str); 4] = [
         "self-docks / alive-hour, full − condition",
     ),
     ("rescues_per_day", "rescues / day, full − condition"),
+    (
+        "homed_lived",
+        "homed from far after its life (share), full − condition",
+    ),
 ];
 
 /// One condition's paired comparison with `full` (same axis values).
@@ -208,24 +215,34 @@ pub struct Table {
     pub paired: Vec<Paired>,
 }
 
-/// The per-seed learning figures of `rows`: seed → (figure → value).
-fn by_seed(rows: &[&Row]) -> BTreeMap<u64, [f64; PAIRED.len()]> {
+/// The per-seed learning figures of `rows`: seed → (figure → value, if
+/// the row has it).
+fn by_seed(rows: &[&Row]) -> BTreeMap<u64, [Option<f64>; PAIRED.len()]> {
     rows.iter()
-        .filter_map(|r| r.summary())
-        .map(|s| {
+        .filter_map(|r| r.summary().map(|s| (s, homing(r))))
+        .map(|(s, homing)| {
             let l = &s.storyline;
             let days = (s.sim_s / DAY_S).max(f64::MIN_POSITIVE);
             (
                 s.seed,
                 [
-                    l.self_dock_rate_gain_per_h,
-                    l.rescue_rate_drop_per_day,
-                    l.self_docks_per_alive_h,
-                    f64::from(s.rescues) / days,
+                    Some(l.self_dock_rate_gain_per_h),
+                    Some(l.rescue_rate_drop_per_day),
+                    Some(l.self_docks_per_alive_h),
+                    Some(f64::from(s.rescues) / days),
+                    homing.and_then(|h| HomingTrials::homed_share(&h.lived)),
                 ],
             )
         })
         .collect()
+}
+
+/// A row's homing trials, if it ran them.
+fn homing(row: &Row) -> Option<&HomingTrials> {
+    match &row.outcome {
+        Outcome::Finished { homing, .. } => homing.as_ref(),
+        Outcome::Failed { .. } => None,
+    }
 }
 
 /// Every group but `full` against the `full` group of the same axes.
@@ -243,7 +260,7 @@ fn paired(order: &[GroupKey], members: &BTreeMap<GroupKey, Vec<&Row>>) -> Vec<Pa
                 .filter_map(|(i, (figure, _))| {
                     let d: Vec<f64> = other
                         .iter()
-                        .filter_map(|(seed, o)| full.get(seed).map(|f| f[i] - o[i]))
+                        .filter_map(|(seed, o)| Some(full.get(seed)?[i]? - o[i]?))
                         .collect();
                     Estimate::of(&d).map(|e| ((*figure).to_owned(), e))
                 })
@@ -387,6 +404,24 @@ fn group(rows: &[&Row]) -> Group {
     put(
         "history_divergence",
         Estimate::of(&divergences(&probes)).map(Estimate::non_negative),
+    );
+    let trials: Vec<&HomingTrials> = rows.iter().filter_map(|r| homing(r)).collect();
+    let shares = |f: fn(&HomingTrials) -> Option<f64>| {
+        Estimate::of(&trials.iter().filter_map(|t| f(t)).collect::<Vec<_>>())
+    };
+    put(
+        "homed_lived",
+        shares(|t| HomingTrials::homed_share(&t.lived)).map(Estimate::fraction),
+    );
+    put(
+        "homed_newborn",
+        shares(|t| HomingTrials::homed_share(&t.newborn)).map(Estimate::fraction),
+    );
+    put(
+        "homing_gain",
+        shares(|t| {
+            Some(HomingTrials::homed_share(&t.lived)? - HomingTrials::homed_share(&t.newborn)?)
+        }),
     );
 
     let hours = finished.iter().map(|s| s.sim_s).fold(0.0, f64::max) / HOUR_S;
@@ -822,8 +857,62 @@ mod tests {
             outcome: Outcome::Finished {
                 summary: Box::new(summary),
                 probe: None,
+                homing: None,
             },
         }
+    }
+
+    /// `row` with homing trials: `lived` and `newborn` homed of four each.
+    fn homed(condition: &str, seed: u64, lived: usize, newborn: usize) -> Row {
+        let mut r = row(condition, seed, 0.0, 0);
+        let trials = |n: usize| {
+            (0..4)
+                .map(|i| (i < n).then_some(100.0 * i as f64))
+                .collect()
+        };
+        if let Outcome::Finished { homing, .. } = &mut r.outcome {
+            *homing = Some(HomingTrials {
+                lived: trials(lived),
+                newborn: trials(newborn),
+            });
+        }
+        r
+    }
+
+    #[test]
+    fn homing_figures_are_shares_per_seed_and_their_paired_differences() {
+        let rows = [
+            homed("full", 1, 4, 1),
+            homed("full", 2, 3, 1),
+            homed("full", 3, 2, 0),
+            homed("masked", 1, 1, 1),
+            homed("masked", 2, 0, 1),
+            homed("masked", 3, 1, 0),
+        ];
+        let table = table(rows.to_vec());
+        let full = &table.groups[0].figures;
+        let close = |e: &Estimate, mean: f64| (e.mean - mean).abs() < 1e-9;
+        assert!(close(&full["homed_lived"], 0.75), "{full:?}");
+        assert!(close(&full["homed_newborn"], 1.0 / 6.0), "{full:?}");
+        // Per seed: 3/4, 2/4 and 2/4 more homed with a life than without.
+        assert!(close(&full["homing_gain"], 7.0 / 12.0), "{full:?}");
+        assert!(full["homing_gain"].low > 0.0, "{full:?}");
+        let d = &table.paired[0].differences;
+        // Per seed: 3/4, 3/4, 1/4 more homed with the lures than masked.
+        assert!(close(&d["homed_lived"], 7.0 / 12.0), "{d:?}");
+        // Rows without trials have no homing figures at all.
+        let plain = table_of_plain();
+        assert!(!plain.groups[0].figures.contains_key("homed_lived"));
+        assert!(!plain.paired[0].differences.contains_key("homed_lived"));
+    }
+
+    fn table_of_plain() -> Table {
+        table(vec![
+            row("full", 1, 0.1, 1),
+            row("full", 2, 0.2, 1),
+            row("x", 1, 0.0, 2),
+            row("x", 2, 0.1, 3),
+        ])
     }
 
     #[test]

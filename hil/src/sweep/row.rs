@@ -42,6 +42,8 @@ pub enum Outcome {
         /// The history probe's actions: per second, each actuator's mean
         /// as a fraction of its range; absent without `[history]`.
         probe: Option<Vec<f32>>,
+        /// The homing trials; absent without `[homing]`.
+        homing: Option<HomingTrials>,
     },
     /// It could not run or did not finish: an invalid scenario, a link or
     /// twin error, a panic.
@@ -52,6 +54,25 @@ pub enum Outcome {
 }
 
 /// Whether a row's run finished.
+/// One individual's homing trials, in start order: for each, the time it
+/// took to dock itself (simulated seconds from the trial's start), or
+/// `None` if it did not within the trial.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct HomingTrials {
+    /// With the life it lived.
+    pub lived: Vec<Option<f64>>,
+    /// As a newborn, on the same trial seeds.
+    pub newborn: Vec<Option<f64>>,
+}
+
+impl HomingTrials {
+    /// Share of `trials` that came home.
+    pub fn homed_share(trials: &[Option<f64>]) -> Option<f64> {
+        let homed = trials.iter().filter(|t| t.is_some()).count();
+        (!trials.is_empty()).then(|| homed as f64 / trials.len() as f64)
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 enum Status {
@@ -79,13 +100,19 @@ struct RowFile {
     summary: Option<Box<Summary>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     probe: Option<Vec<f32>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    homing: Option<HomingTrials>,
 }
 
 impl From<Row> for RowFile {
     fn from(r: Row) -> RowFile {
-        let (status, error, summary, probe) = match r.outcome {
-            Outcome::Finished { summary, probe } => (Status::Finished, None, Some(summary), probe),
-            Outcome::Failed { error } => (Status::Failed, Some(error), None, None),
+        let (status, error, summary, probe, homing) = match r.outcome {
+            Outcome::Finished {
+                summary,
+                probe,
+                homing,
+            } => (Status::Finished, None, Some(summary), probe, homing),
+            Outcome::Failed { error } => (Status::Failed, Some(error), None, None, None),
         };
         RowFile {
             index: r.index,
@@ -98,6 +125,7 @@ impl From<Row> for RowFile {
             error,
             summary,
             probe,
+            homing,
         }
     }
 }
@@ -110,6 +138,7 @@ impl TryFrom<RowFile> for Row {
             (Status::Finished, Some(summary), None) => Outcome::Finished {
                 summary,
                 probe: f.probe,
+                homing: f.homing,
             },
             (Status::Failed, None, Some(error)) => Outcome::Failed { error },
             (Status::Finished, ..) => return Err("a finished row needs a summary and no error"),
