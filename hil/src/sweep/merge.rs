@@ -901,18 +901,9 @@ mod tests {
         // Per seed: 3/4, 3/4, 1/4 more homed with the lures than masked.
         assert!(close(&d["homed_lived"], 7.0 / 12.0), "{d:?}");
         // Rows without trials have no homing figures at all.
-        let plain = table_of_plain();
+        let plain = table(vec![row("full", 1, 0.1, 1), row("x", 1, 0.0, 2)]);
         assert!(!plain.groups[0].figures.contains_key("homed_lived"));
         assert!(!plain.paired[0].differences.contains_key("homed_lived"));
-    }
-
-    fn table_of_plain() -> Table {
-        table(vec![
-            row("full", 1, 0.1, 1),
-            row("full", 2, 0.2, 1),
-            row("x", 1, 0.0, 2),
-            row("x", 2, 0.1, 3),
-        ])
     }
 
     #[test]
