@@ -889,15 +889,15 @@ mod tests {
             homed("masked", 2, 0, 1),
             homed("masked", 3, 1, 0),
         ];
-        let table = table(rows.to_vec());
-        let full = &table.groups[0].figures;
+        let merged = table(rows.to_vec());
+        let full = &merged.groups[0].figures;
         let close = |e: &Estimate, mean: f64| (e.mean - mean).abs() < 1e-9;
         assert!(close(&full["homed_lived"], 0.75), "{full:?}");
         assert!(close(&full["homed_newborn"], 1.0 / 6.0), "{full:?}");
         // Per seed: 3/4, 2/4 and 2/4 more homed with a life than without.
         assert!(close(&full["homing_gain"], 7.0 / 12.0), "{full:?}");
         assert!(full["homing_gain"].low > 0.0, "{full:?}");
-        let d = &table.paired[0].differences;
+        let d = &merged.paired[0].differences;
         // Per seed: 3/4, 3/4, 1/4 more homed with the lures than masked.
         assert!(close(&d["homed_lived"], 7.0 / 12.0), "{d:?}");
         // Rows without trials have no homing figures at all.
