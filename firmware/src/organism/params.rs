@@ -217,7 +217,9 @@ impl OrganismParams {
         // Off: with 600 (thirty seconds) the taxis actor learned to turn
         // toward the beacon while hungry in 3 of 4 lives (without, it
         // turned away), but self-docks did not rise: −0.08 per alive-hour
-        // [−0.27, +0.10] against none (tuning seeds 1–5, 12 h).
+        // [−0.27, +0.10] against none (tuning seeds 1–5, 12 h); nor did
+        // homing from far after a life (held-out seeds 6–20, 60 trials:
+        // +0.05 [−0.14, +0.24], sweeps/homing-more-seeds.toml).
         advantage_tau_ticks: Fx::ZERO,
     };
 }
