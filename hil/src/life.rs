@@ -119,6 +119,7 @@ pub fn inspect(path: &Path) -> Result<LifeReport, RigError> {
     let schema = &config.schema;
     let descriptors: Vec<u32> = schema.sensors.iter().map(|c| c.descriptor_hash()).collect();
     let pairs = MirrorPairs::of(&schema.sensors, &descriptors);
+    let name = |i: &u8| schema.sensors[usize::from(*i)].name.as_str();
     let mut taxis = Vec::new();
     for (c, per_actuator) in life.taxis.weights.iter().enumerate() {
         let context = match c.checked_sub(1) {
@@ -130,7 +131,6 @@ pub fn inspect(path: &Path) -> Result<LifeReport, RigError> {
                 if *w == Fx::ZERO {
                     continue;
                 }
-                let name = |i: &u8| schema.sensors[usize::from(*i)].name.as_str();
                 taxis.push(TaxisWeight {
                     context: context.clone(),
                     actuator: actuator.name.as_str().to_owned(),

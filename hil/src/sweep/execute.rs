@@ -261,17 +261,12 @@ fn run_with_after_life(
     })
 }
 
-/// A run after the life: the run's world with `overrides` and no rescues,
-/// perturbations or expectations, from a copy of `life` (a newborn
-/// without one), so the individual's own life file is never written.
-fn after_life(
+/// The scenario of a run after the life: the run's world with `overrides`
+/// and no rescues, perturbations or expectations.
+fn after_life_scenario(
     scenario: &Scenario,
     overrides: &[(&str, toml::Value)],
-    life: Option<&Path>,
-    dir: &Path,
-    outputs: Outputs,
-    bar: &ProgressBar,
-) -> Result<(Scenario, Summary), RigError> {
+) -> Result<Scenario, RigError> {
     let mut table: toml::Table = toml::from_str(&scenario.source)
         .map_err(|e| RigError::Body(format!("the run's scenario is not TOML: {e}")))?;
     for key in ["rescue", "perturbations", "expectations"] {
@@ -282,7 +277,21 @@ fn after_life(
     }
     let text = toml::to_string(&table)
         .map_err(|e| RigError::Body(format!("the after-life scenario does not write: {e}")))?;
-    let after = Scenario::parse(&text, &format!("{} (after its life)", scenario.origin))?;
+    Ok(Scenario::parse(
+        &text,
+        &format!("{} (after its life)", scenario.origin),
+    )?)
+}
+
+/// Runs `after` from a copy of `life` (a newborn without one), so the
+/// individual's own life file is never written.
+fn run_after_life(
+    after: &Scenario,
+    life: Option<&Path>,
+    dir: &Path,
+    outputs: Outputs,
+    bar: &ProgressBar,
+) -> Result<Summary, RigError> {
     std::fs::create_dir_all(dir).map_err(|e| RigError::Output {
         path: dir.to_path_buf(),
         source: e,
@@ -298,9 +307,9 @@ fn after_life(
         }
         None => None,
     };
-    let mut link = native_link(&after)?;
+    let mut link = native_link(after)?;
     let outcome = lockstep::run(
-        &after,
+        after,
         &mut *link,
         &RunOptions {
             out_dir: dir.to_path_buf(),
@@ -310,7 +319,7 @@ fn after_life(
             backend: "native".into(),
         },
     )?;
-    Ok((after, outcome.summary))
+    Ok(outcome.summary)
 }
 
 /// The homing trials: at each start pose, hungry and with no caretaker,
@@ -347,10 +356,10 @@ fn homing(
                 toml::Value::Float(start.yaw_deg),
             ),
         ];
+        let trial = after_life_scenario(scenario, &overrides)?;
         for (with_life, times) in [(Some(life), &mut trials.lived), (None, &mut trials.newborn)] {
-            let (_, summary) = after_life(
-                scenario,
-                &overrides,
+            let summary = run_after_life(
+                &trial,
                 with_life,
                 &dir.join(format!("{k}")),
                 Outputs::SummaryOnly,
@@ -383,7 +392,8 @@ fn probe(
         ),
         ("organism.ablations.no_noise", toml::Value::Boolean(true)),
     ];
-    let (probe, _) = after_life(scenario, &overrides, Some(life), dir, Outputs::All, bar)?;
+    let probe = after_life_scenario(scenario, &overrides)?;
+    run_after_life(&probe, Some(life), dir, Outputs::All, bar)?;
     let recording = read_recording(&dir.join("telemetry.mcap")).map_err(RigError::BadRecording)?;
     let config =
         probe.config::<{ crate::body_adapter::SENSORS }, { crate::body_adapter::ACTUATORS }>()?;
