@@ -39,6 +39,9 @@ pub struct ReplayOutcome {
     pub power_cycles: u32,
     /// The first difference, if any.
     pub mismatch: Option<Mismatch>,
+    /// Set when the recording ends early (a killed run): its length in
+    /// bytes; the replay covered its readable ticks.
+    pub ends_early_at: Option<u64>,
 }
 
 impl ReplayOutcome {
@@ -61,7 +64,15 @@ impl fmt::Display for ReplayOutcome {
                 "replay MISMATCH at tick {}: recorded {:?}, replayed {:?} ({} ticks matched before)",
                 m.tick, m.recorded, m.replayed, self.compared
             ),
+        }?;
+        if let Some(offset) = self.ends_early_at {
+            write!(
+                f,
+                " (the recording ends early, at byte {offset}: a killed run; only the {} ticks of its complete chunks were replayed)",
+                self.ticks
+            )?;
         }
+        Ok(())
     }
 }
 
@@ -89,6 +100,7 @@ pub fn replay(path: &Path) -> Result<ReplayOutcome, RigError> {
         compared: 0,
         power_cycles: 0,
         mismatch: None,
+        ends_early_at: recording.ends_early_at,
     };
     let mut powered = true;
     for f in &recording.frames {

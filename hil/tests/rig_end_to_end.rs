@@ -209,7 +209,7 @@ fn replay_reproduces_the_actions_exactly_without_any_world() {
 }
 
 #[test]
-fn a_truncated_recording_is_bad_input_for_replay() {
+fn a_recording_cut_before_its_first_chunk_is_bad_input_for_replay() {
     let dir = out_dir("tamper");
     let d = dir.display().to_string();
     assert_eq!(
@@ -224,13 +224,59 @@ fn a_truncated_recording_is_bad_input_for_replay() {
         ]),
         exit::SUCCESS
     );
+    // Four seconds are one chunk; half of it holds no complete tick.
     let path = dir.join("telemetry.mcap");
     let mut bytes = std::fs::read(&path).expect("recording");
     bytes.truncate(bytes.len() / 2);
+    let cut = bytes.len();
     std::fs::write(&path, bytes).expect("write");
+    let e = emergent_hil::replay::replay(&path).expect_err("nothing to replay");
+    let cause = std::error::Error::source(&e).map(ToString::to_string);
+    assert!(
+        cause
+            .as_deref()
+            .is_some_and(|c| c.contains(&format!("ends at byte {cut}"))),
+        "{e}: {cause:?}"
+    );
     assert_eq!(
         rig(&["replay", &path.display().to_string()]),
         exit::BAD_INPUT
+    );
+}
+
+#[test]
+fn a_recording_left_by_a_killed_run_replays_up_to_its_last_complete_chunk() {
+    let dir = out_dir("killed-run");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_rig"))
+        .args(["run", &scenario("dock-approach.toml"), "--duration-s", "3600", "--quiet"])
+        .arg("--out")
+        .arg(&dir)
+        .spawn()
+        .expect("rig starts");
+    let path = dir.join("telemetry.mcap");
+    // A chunk is about 1 MiB of messages, a few hundred kB compressed;
+    // wait for several, then kill as a power cut or an OOM killer would.
+    let size = || std::fs::metadata(&path).map_or(0, |m| m.len());
+    let started = std::time::Instant::now();
+    while size() < 1_500_000 {
+        assert!(
+            started.elapsed() < std::time::Duration::from_secs(300),
+            "the run wrote only {} bytes",
+            size()
+        );
+        assert!(child.try_wait().expect("poll").is_none(), "the run ended");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().expect("kill -9");
+    child.wait().expect("reaped");
+    let outcome = emergent_hil::replay::replay(&path).expect("the readable part replays");
+    assert!(outcome.identical(), "{outcome}");
+    assert_eq!(outcome.ends_early_at, Some(size()));
+    assert!(outcome.compared > 100, "{outcome}");
+    assert!(outcome.to_string().contains("ends early"), "{outcome}");
+    assert_eq!(
+        rig(&["replay", &path.display().to_string()]),
+        exit::SUCCESS
     );
 }
 

@@ -29,6 +29,25 @@ pub enum RecordError {
         #[source]
         source: mcap::McapError,
     },
+    /// A recording is damaged: the MCAP library refused it at `offset`.
+    #[error("{}: damaged recording, within its first {offset} bytes", path.display())]
+    Damaged {
+        /// The file at fault.
+        path: PathBuf,
+        /// Bytes read when the damage was met.
+        offset: u64,
+        /// What the MCAP library said.
+        #[source]
+        source: mcap::McapError,
+    },
+    /// A recording ends before its first complete chunk of ticks.
+    #[error("{}: the recording ends at byte {offset}, before any complete tick", path.display())]
+    EndsEarly {
+        /// The file at fault.
+        path: PathBuf,
+        /// Its length.
+        offset: u64,
+    },
     /// A JSON document (a message, `summary.json`) did not encode or parse.
     #[error("{}: JSON error{}", path.display(), if context.is_empty() { String::new() } else { format!(" in {context}") })]
     Json {
@@ -80,8 +99,11 @@ impl RecordError {
     pub fn hint(&self) -> &'static str {
         match self {
             Self::Io { .. } => "check that the output directory exists and is writable",
-            Self::Mcap { .. } | Self::Malformed { .. } => {
+            Self::Mcap { .. } | Self::Malformed { .. } | Self::Damaged { .. } => {
                 "the file may be truncated (a run that was killed) or not written by `rig run`; record it again"
+            }
+            Self::EndsEarly { .. } => {
+                "the run was killed before its first chunk (about 30 s of ticks) was written; record it again"
             }
             Self::Json { .. } => "the file was edited or truncated; regenerate it with `rig run`",
             Self::Junit { .. } | Self::Plot { .. } => {

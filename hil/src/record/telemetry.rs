@@ -29,9 +29,10 @@
 //!   about 11 MB per simulated hour at 20 Hz;
 //! - [`read_recording`] of a file [`TelemetryWriter::finish`] wrote gives back
 //!   exactly the frames, events and [`RunMeta`] that went in;
-//! - [`read_recording`] never panics: a truncated, corrupted or foreign file
-//!   is a [`RecordError`] (chunk, data-section and summary CRCs are checked,
-//!   record sizes are bounded).
+//! - [`read_recording`] never panics: a corrupted or foreign file is a
+//!   [`RecordError`] (chunk, data-section and summary CRCs are checked,
+//!   record sizes are bounded); a file that ends early (a killed run) gives
+//!   the ticks of its complete chunks and says where it ends.
 
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -94,6 +95,9 @@ pub struct Recording {
     pub frames: Vec<RecordedFrame>,
     /// Every event, in recording order.
     pub events: Vec<Event>,
+    /// Set when the file ends early (a killed run): its length in bytes.
+    /// `frames` and `events` then hold what its complete chunks carried.
+    pub ends_early_at: Option<u64>,
 }
 
 /// The channels, in the order they are registered.
@@ -382,6 +386,10 @@ impl TelemetryWriter {
             // half of the file at 11 messages a tick. Chunk indexes remain,
             // so readers still seek to within one chunk (about 30 s).
             .emit_message_indexes(false)
+            // A chunk is written whole once full, never as a placeholder
+            // header patched later, so a killed run leaves complete chunks
+            // and one cut record: readable up to that record.
+            .disable_seeking(true)
             .profile("")
             .library(format!("emergent-hil {}", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::new(file))
@@ -659,10 +667,6 @@ fn parse_recording(mut input: impl Read, path: &Path) -> Result<Recording, Recor
         path: path.to_path_buf(),
         what,
     };
-    let mcap_err = |source| RecordError::Mcap {
-        path: path.to_path_buf(),
-        source,
-    };
     let json_err = |context: &str, source| RecordError::Json {
         path: path.to_path_buf(),
         context: context.into(),
@@ -683,9 +687,26 @@ fn parse_recording(mut input: impl Read, path: &Path) -> Result<Recording, Recor
     let mut run: Option<BTreeMap<String, String>> = None;
     let mut footer_seen = false;
     let mut initial_life = None;
+    let mut offset = 0u64;
+    let mut ends_early_at = None;
+    let mut at_end = false;
+    let damaged = |offset, source| RecordError::Damaged {
+        path: path.to_path_buf(),
+        offset,
+        source,
+    };
 
     while let Some(event) = reader.next_event() {
-        match event.map_err(mcap_err)? {
+        let event = match event {
+            Ok(event) => event,
+            // A killed run: what its complete chunks hold is readable.
+            Err(mcap::McapError::UnexpectedEof | mcap::McapError::UnexpectedEoc) if at_end => {
+                ends_early_at = Some(offset);
+                break;
+            }
+            Err(source) => return Err(damaged(offset, source)),
+        };
+        match event {
             LinearReadEvent::ReadRequest(need) => {
                 let n = input
                     .read(reader.insert(need))
@@ -694,9 +715,11 @@ fn parse_recording(mut input: impl Read, path: &Path) -> Result<Recording, Recor
                         source,
                     })?;
                 reader.notify_read(n);
+                offset += n as u64;
+                at_end = n == 0;
             }
             LinearReadEvent::Record { opcode, data } => {
-                match mcap::parse_record(opcode, data).map_err(mcap_err)? {
+                match mcap::parse_record(opcode, data).map_err(|e| damaged(offset, e))? {
                     Record::Channel(c) => {
                         let Some(topic) = Topic::ALL.into_iter().find(|t| t.name() == c.topic)
                         else {
@@ -738,8 +761,14 @@ fn parse_recording(mut input: impl Read, path: &Path) -> Result<Recording, Recor
             }
         }
     }
-    if !footer_seen {
+    if !footer_seen && ends_early_at.is_none() {
         return Err(malformed("no footer: the file ends early".into()));
+    }
+    if ends_early_at.is_some() && frames.is_empty() {
+        return Err(RecordError::EndsEarly {
+            path: path.to_path_buf(),
+            offset,
+        });
     }
     let scenario = scenario.ok_or_else(|| malformed("no `scenario` metadata".into()))?;
     let run = run.ok_or_else(|| malformed("no `run` metadata".into()))?;
@@ -782,6 +811,7 @@ fn parse_recording(mut input: impl Read, path: &Path) -> Result<Recording, Recor
         meta,
         frames,
         events,
+        ends_early_at,
     })
 }
 
