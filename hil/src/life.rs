@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use emergent_firmware::board::reference_couplings::reference_config;
 use emergent_firmware::fixed_point::Fx;
 use emergent_firmware::life_state;
+use emergent_firmware::organism::OrganismConfig;
 use emergent_firmware::organism::coupling::Variable;
 use emergent_firmware::organism::spatial_memory::PLACE_CELLS;
 use emergent_firmware::organism::taxis::MirrorPairs;
@@ -18,7 +19,8 @@ use emergent_firmware::organism::taxis::MirrorPairs;
 use crate::error::RigError;
 use crate::input_file;
 use crate::link::LinkError;
-use crate::link::native::NativeOrganism;
+use crate::body_adapter::{ACTUATORS, SENSORS};
+use crate::link::native::{CAPACITY, NativeOrganism};
 use crate::signals::VARIABLES;
 
 /// A life-state blob to start a run from, and the file it came from (which
@@ -51,6 +53,45 @@ impl StartingLife {
             path: path.to_path_buf(),
             blob,
         }))
+    }
+}
+
+impl StartingLife {
+    /// The same life woken on a run's own cell: restored into `config`'s
+    /// body with [`Organism::new_battery`], and encoded again. A run's twin
+    /// starts its battery at the scenario's charge, so the gauge estimate
+    /// the life ended with belongs to another cell. Every backend is given
+    /// these bytes, so they still agree.
+    ///
+    /// # Errors
+    /// [`RigError::Life`] if the life does not restore into `config`.
+    ///
+    /// [`Organism::new_battery`]: emergent_firmware::organism::Organism::new_battery
+    pub fn on_new_battery(
+        &self,
+        config: &OrganismConfig<SENSORS, ACTUATORS>,
+    ) -> Result<Self, RigError> {
+        let failed = |source| RigError::Life {
+            path: self.path.clone(),
+            source,
+        };
+        let mut organism = Box::new(NativeOrganism::new());
+        organism
+            .configure(config)
+            .map_err(|e| failed(LinkError::Configuration(format!("{e:?}"))))?;
+        let header = life_state::read_header(&mut &self.blob[..])
+            .map_err(|e| failed(LinkError::LifeState(e)))?;
+        life_state::restore(&mut *organism, &mut &self.blob[..])
+            .map_err(|e| failed(LinkError::LifeState(e)))?;
+        organism.new_battery();
+        let mut blob = vec![0u8; life_state::max_blob_len(SENSORS, ACTUATORS, CAPACITY)];
+        let n = life_state::encode(&*organism, header.sequence, &mut blob)
+            .map_err(|e| failed(LinkError::Configuration(format!("{e:?}"))))?;
+        blob.truncate(n);
+        Ok(Self {
+            path: self.path.clone(),
+            blob,
+        })
     }
 }
 
@@ -160,4 +201,50 @@ pub fn inspect(path: &Path) -> Result<LifeReport, RigError> {
             })
             .collect(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use emergent_firmware::frame::SensorFrame;
+
+    use super::*;
+
+    #[test]
+    fn a_life_on_a_new_battery_keeps_what_it_learned_and_rereads_its_gauge() {
+        let config = reference_config(7).expect("reference");
+        let mut lived = Box::new(NativeOrganism::new());
+        lived.configure(&config).expect("configure");
+        let newborn_gauges = lived.life().coupling_state;
+        for t in 0..200 {
+            lived.tick(&SensorFrame::zeroed(t));
+        }
+        assert_ne!(lived.life().coupling_state, newborn_gauges, "gauges read");
+        let mut blob = vec![0u8; life_state::max_blob_len(SENSORS, ACTUATORS, CAPACITY)];
+        let n = life_state::encode(&*lived, 3, &mut blob).expect("encodes");
+        blob.truncate(n);
+        let life = StartingLife {
+            path: PathBuf::from("life.bin"),
+            blob,
+        };
+
+        let woken = life.on_new_battery(&config).expect("restores");
+        let mut restored = Box::new(NativeOrganism::new());
+        restored.configure(&config).expect("configure");
+        life_state::restore(&mut *restored, &mut &woken.blob[..]).expect("restores");
+        assert_eq!(restored.life().coupling_state, newborn_gauges);
+        assert_eq!(restored.age(), lived.age());
+        assert_eq!(restored.life().taxis, lived.life().taxis);
+        assert_eq!(restored.life().physiology, lived.life().physiology);
+        let header = life_state::read_header(&mut &woken.blob[..]).expect("header");
+        assert_eq!(header.sequence, 3);
+
+        let damaged = StartingLife {
+            path: PathBuf::from("life.bin"),
+            blob: woken.blob[..10].to_vec(),
+        };
+        assert!(matches!(
+            damaged.on_new_battery(&config),
+            Err(RigError::Life { .. })
+        ));
+    }
 }

@@ -387,9 +387,7 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
         self.config.clone_from(config);
         self.derived = Derived::of(config);
         self.life = Life::newborn(Rng::from_seed(config.seed));
-        for (state, c) in self.life.coupling_state.iter_mut().zip(&config.couplings) {
-            *state = c.initial_state();
-        }
+        self.new_battery();
         for (count, a) in self
             .life
             .previous_counts
@@ -400,6 +398,17 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
         }
         self.last = TickTrace::default();
         Ok(())
+    }
+
+    /// Puts every coupling's state back to its first value, so a fuel
+    /// gauge takes its next reading from the cell's voltage, as a gauge
+    /// chip does at power-up: for a life that wakes on a cell other than
+    /// the one it last measured. A boot on the same cell keeps the estimate.
+    pub fn new_battery(&mut self) {
+        let states = self.life.coupling_state.iter_mut();
+        for (state, c) in states.zip(&self.config.couplings) {
+            *state = c.initial_state();
+        }
     }
 
     /// The configuration in force.

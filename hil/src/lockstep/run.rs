@@ -220,7 +220,9 @@ pub fn run(
         source: e,
     })?;
     let life = match &options.life {
-        Some(path) => StartingLife::read(path)?,
+        Some(path) => StartingLife::read(path)?
+            .map(|l| l.on_new_battery(&scenario.config::<SENSORS, ACTUATORS>()?))
+            .transpose()?,
         None => None,
     };
     let mut lockstep = Lockstep::new(scenario, link, life.as_ref())?;
