@@ -3,6 +3,9 @@
 //! makes, each as it is (mode byte 0) and as the bare payload the harness
 //! seals (mode byte 1). Fuzzing grows the corpus from these.
 //!
+//! The rig's input files are seeded from the shipped scenarios, sweeps and
+//! dock designs and a two-second run's recording, whole and cut short.
+//!
 //! `cargo run -p emergent-fuzz-harness --example seed_corpus`
 
 use emergent_firmware::board::reference::{ACTUATORS as A, SENSORS as S};
@@ -130,7 +133,44 @@ fn main() -> std::io::Result<()> {
     slots.push([&[0b10u8][..], &damaged].concat());
     slots.push([&[0u8][..], &blob, &blob].concat());
     write_all(&corpus.join("snapshot_slots"), "slots", &slots)?;
+
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    for (target, folder) in [
+        ("scenario", "scenarios"),
+        ("sweep", "sweeps"),
+        ("dock_design", "docks"),
+    ] {
+        write_all(&corpus.join(target), "seed", &text_files(&root.join(folder))?)?;
+    }
+    write_all(&corpus.join("recording"), "seed", &recordings(&root)?)?;
     Ok(())
+}
+
+/// Each shipped file of a folder, and copies cut at every eighth of it.
+fn text_files(dir: &Path) -> std::io::Result<Vec<Vec<u8>>> {
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(dir)?
+        .map(|e| e.map(|e| e.path()))
+        .collect::<Result<_, _>>()?;
+    paths.retain(|p| p.extension().is_some_and(|x| x == "toml"));
+    paths.sort();
+    let mut inputs = Vec::new();
+    for path in paths {
+        let text = std::fs::read(&path)?;
+        inputs.extend((1..=8).map(|k| text[..text.len() * k / 8].to_vec()));
+    }
+    Ok(inputs)
+}
+
+/// A short run's recording, and copies cut as a killed run leaves them.
+fn recordings(root: &Path) -> std::io::Result<Vec<Vec<u8>>> {
+    let out = std::env::temp_dir().join(format!("emergent-seed-{}", std::process::id()));
+    let scenario = root.join("scenarios/dock-approach.toml");
+    let args = ["rig", "run", &scenario.display().to_string(), "--out", &out.display().to_string()];
+    let args = args.into_iter().chain(["--duration-s", "2", "--quiet"]).map(Into::into);
+    assert_eq!(emergent_hil::cli::main_with(args), emergent_hil::exit::SUCCESS);
+    let whole = std::fs::read(out.join("telemetry.mcap"))?;
+    std::fs::remove_dir_all(&out)?;
+    Ok((1..=16).map(|k| whole[..whole.len() * k / 16].to_vec()).collect())
 }
 
 /// Each message as a frame.

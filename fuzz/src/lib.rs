@@ -1,7 +1,8 @@
 //! What each fuzz target checks, one function per decoder that takes bytes
 //! from outside the firmware: the wire's frames (host and board side), the
 //! run configuration, the life-state blob and the flash snapshot slots read
-//! at boot.
+//! at boot; and, with the `files` feature, the rig's input files
+//! ([`files`]).
 //!
 //! The coverage-guided targets in `fuzz/targets/` (nightly, `cargo fuzz`) and the corpus replay test (`tests/corpus.rs`, stable, part of the
 //! ordinary test command) call the same functions, so a crash found by
@@ -17,6 +18,9 @@
 //! rest goes to the decoder as it is (the CRC and framing checks); odd, the
 //! harness seals the rest with a correct CRC (and COBS framing) first, so
 //! the fuzzer reaches the decoders behind the checks.
+
+#[cfg(feature = "files")]
+pub mod files;
 
 use embedded_storage::nor_flash::{ErrorType, NorFlashErrorKind, ReadNorFlash};
 use emergent_firmware::board::reference::{ACTUATORS, SENSORS};

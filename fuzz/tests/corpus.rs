@@ -49,3 +49,27 @@ fn life_state_blobs() {
 fn snapshot_slots() {
     replay("snapshot_slots", emergent_fuzz_harness::snapshot_slots);
 }
+
+#[cfg(feature = "files")]
+#[test]
+fn recordings() {
+    replay("recording", emergent_fuzz_harness::files::recording);
+}
+
+#[cfg(feature = "files")]
+#[test]
+fn scenario_files() {
+    replay("scenario", emergent_fuzz_harness::files::scenario);
+}
+
+#[cfg(feature = "files")]
+#[test]
+fn sweep_files() {
+    replay("sweep", emergent_fuzz_harness::files::sweep);
+}
+
+#[cfg(feature = "files")]
+#[test]
+fn dock_design_files() {
+    replay("dock_design", emergent_fuzz_harness::files::dock_design);
+}
