@@ -22,7 +22,7 @@ use emergent_firmware::frame::{ActionFrame, SensorFrame};
 use emergent_firmware::organism::OrganismConfig;
 use emergent_hil::body_adapter::{ACTUATORS, SENSORS};
 use emergent_hil::link::native::{CAPACITY, NativeLink};
-use emergent_hil::link::qemu::{self, QemuLink};
+use emergent_hil::link::qemu::QemuLink;
 use emergent_hil::link::serial::SerialOptions;
 use emergent_hil::link::{Boot, Link, LinkError, TickAnswer};
 use emergent_hil::lockstep::{self, Outputs, RunOptions};
@@ -32,6 +32,9 @@ use emergent_hil::scenario::Scenario;
 use emergent_hil::signals::{BoardLog, BoardLogLevel, EventKind};
 use emergent_properties::restless_frame;
 
+mod common;
+use common::image_or_skip;
+
 /// The budget a tick must fit on the real board.
 const BUDGET_INSTRUCTIONS: u32 = 100_000;
 /// How far a figure may rise above its baseline.
@@ -39,38 +42,6 @@ const TOLERANCE: f64 = 0.05;
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-/// The image, or `None` after saying loudly why the test is skipped (a
-/// panic instead when `RIG_REQUIRE_TOOLS=1`).
-fn image_or_skip(test: &str) -> Option<PathBuf> {
-    let require = std::env::var_os("RIG_REQUIRE_TOOLS").is_some_and(|v| v == "1");
-    // Tests run in the package folder, so `target/` would be looked up
-    // there; the test's own target folder is the parent of its tmp folder.
-    let target_dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .parent()
-        .expect("the target tmp folder has a parent");
-    let image = target_dir.join(qemu::IMAGE_IN_TARGET_DIR);
-    let missing = if !qemu::qemu_installed() {
-        format!(
-            "{} is not installed (apt-get install {})",
-            qemu::QEMU,
-            qemu::QEMU_PACKAGE
-        )
-    } else if !image.is_file() {
-        format!(
-            "no board image at {}; build it with `cargo build -p emergent-qemu --release --target riscv32imc-unknown-none-elf`",
-            image.display()
-        )
-    } else {
-        return Some(image);
-    };
-    assert!(!require, "{test}: {missing} (RIG_REQUIRE_TOOLS=1)");
-    let _ = writeln!(
-        std::io::stderr(),
-        "\n!!! SKIPPED {test}: {missing}\n!!! set RIG_REQUIRE_TOOLS=1 to make this a failure\n"
-    );
-    None
 }
 
 fn median(v: &mut [u32]) -> u32 {
