@@ -721,6 +721,23 @@ mod tests {
     }
 
     #[test]
+    fn a_header_claiming_a_huge_body_is_refused_before_reading_it() {
+        let original = lived(10);
+        let mut buf = [0u8; LEN];
+        let n = encode(&original, 0, &mut buf).unwrap();
+        let mut header = Header::parse(buf[..HEADER_LEN].try_into().unwrap()).unwrap();
+        header.body_len = u32::MAX;
+        buf[..HEADER_LEN].copy_from_slice(&header.to_bytes());
+        let mut target = small(1);
+        let before = target.clone();
+        assert_eq!(
+            restore(&mut target, &mut &buf[..n]),
+            Err(DecodeError::Truncated)
+        );
+        assert_eq!(target, before);
+    }
+
+    #[test]
     fn header_damage_is_named() {
         let original = lived(10);
         let mut buf = [0u8; LEN];

@@ -93,6 +93,21 @@ fn the_mcap_round_trips_frames_events_and_meta_exactly() {
 }
 
 #[test]
+fn a_record_claiming_a_huge_length_is_refused_without_reading_it() {
+    let dir = scratch("huge-length");
+    write_all(&dir, 50);
+    let mut bytes = std::fs::read(dir.join("run.mcap")).expect("read");
+    // After the 8-byte magic: the header record's opcode, then its length.
+    bytes[9..17].copy_from_slice(&(u64::MAX / 2).to_le_bytes());
+    let e = emergent_hil::record::telemetry::read_recording_bytes(&bytes)
+        .expect_err("a 2^63-byte record");
+    assert!(
+        matches!(e, emergent_hil::record::RecordError::Damaged { offset, .. } if offset < 64 * 1024),
+        "{e:?}"
+    );
+}
+
+#[test]
 fn the_same_run_gives_the_same_mcap_bytes() {
     let a = scratch("determinism-a");
     let b = scratch("determinism-b");
