@@ -16,10 +16,10 @@ use emergent_firmware::organism::coupling::Variable;
 use emergent_firmware::organism::spatial_memory::PLACE_CELLS;
 use emergent_firmware::organism::taxis::MirrorPairs;
 
+use crate::body_adapter::{ACTUATORS, SENSORS};
 use crate::error::RigError;
 use crate::input_file;
 use crate::link::LinkError;
-use crate::body_adapter::{ACTUATORS, SENSORS};
 use crate::link::native::{CAPACITY, NativeOrganism};
 use crate::signals::VARIABLES;
 

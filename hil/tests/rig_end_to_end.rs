@@ -248,7 +248,13 @@ fn a_recording_cut_before_its_first_chunk_is_bad_input_for_replay() {
 fn a_recording_left_by_a_killed_run_replays_up_to_its_last_complete_chunk() {
     let dir = out_dir("killed-run");
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_rig"))
-        .args(["run", &scenario("dock-approach.toml"), "--duration-s", "3600", "--quiet"])
+        .args([
+            "run",
+            &scenario("dock-approach.toml"),
+            "--duration-s",
+            "3600",
+            "--quiet",
+        ])
         .arg("--out")
         .arg(&dir)
         .spawn()
@@ -274,10 +280,7 @@ fn a_recording_left_by_a_killed_run_replays_up_to_its_last_complete_chunk() {
     assert_eq!(outcome.ends_early_at, Some(size()));
     assert!(outcome.compared > 100, "{outcome}");
     assert!(outcome.to_string().contains("ends early"), "{outcome}");
-    assert_eq!(
-        rig(&["replay", &path.display().to_string()]),
-        exit::SUCCESS
-    );
+    assert_eq!(rig(&["replay", &path.display().to_string()]), exit::SUCCESS);
 }
 
 #[test]
