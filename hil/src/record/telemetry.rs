@@ -39,7 +39,8 @@ use std::fs::File;
 use std::io::{BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
 
-use mcap::records::{MessageHeader, Metadata, Record};
+use mcap::McapError;
+use mcap::records::{ChunkHeader, MessageHeader, Metadata, Record};
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use serde::ser::SerializeMap;
 use serde::{Deserialize, Serialize, Serializer};
@@ -675,7 +676,7 @@ fn parse_recording(mut input: impl Read, path: &Path) -> Result<Recording, Recor
 
     let mut reader = LinearReader::new_with_options(
         LinearReaderOptions::default()
-            .with_prevalidate_chunk_crcs(true)
+            .with_emit_chunks(true)
             .with_validate_data_section_crc(true)
             .with_validate_summary_section_crc(true)
             .with_record_length_limit(RECORD_LIMIT_BYTES),
@@ -694,6 +695,46 @@ fn parse_recording(mut input: impl Read, path: &Path) -> Result<Recording, Recor
         path: path.to_path_buf(),
         offset,
         source,
+    };
+    let mut take = |record: Record<'_>| -> Result<(), RecordError> {
+        match record {
+            Record::Channel(c) => {
+                let Some(topic) = Topic::ALL.into_iter().find(|t| t.name() == c.topic) else {
+                    return Err(malformed(format!("unknown channel {:?}", c.topic)));
+                };
+                if c.message_encoding != "json" {
+                    return Err(malformed(format!(
+                        "channel {} has encoding {:?}, not json",
+                        c.topic, c.message_encoding
+                    )));
+                }
+                topics.insert(c.id, topic);
+            }
+            Record::Message { header, data } => match topics.get(&header.channel_id) {
+                Some(Topic::Frames) => frames.push(
+                    serde_json::from_slice::<RecordedFrame>(&data)
+                        .map_err(|e| json_err("/frames", e))?,
+                ),
+                Some(Topic::Events) => events.push(
+                    serde_json::from_slice::<Event>(&data).map_err(|e| json_err("/events", e))?,
+                ),
+                Some(_) => {}
+                None => {
+                    return Err(malformed(format!(
+                        "message on channel {} before its channel record",
+                        header.channel_id
+                    )));
+                }
+            },
+            Record::Metadata(m) if m.name == META_SCENARIO => scenario = Some(m.metadata),
+            Record::Metadata(m) if m.name == META_RUN => run = Some(m.metadata),
+            Record::Attachment { header, data, .. } if header.name == INITIAL_LIFE => {
+                initial_life = Some(data.into_owned());
+            }
+            Record::Footer(_) => footer_seen = true,
+            _ => {}
+        }
+        Ok(())
     };
 
     while let Some(event) = reader.next_event() {
@@ -720,43 +761,17 @@ fn parse_recording(mut input: impl Read, path: &Path) -> Result<Recording, Recor
             }
             LinearReadEvent::Record { opcode, data } => {
                 match mcap::parse_record(opcode, data).map_err(|e| damaged(offset, e))? {
-                    Record::Channel(c) => {
-                        let Some(topic) = Topic::ALL.into_iter().find(|t| t.name() == c.topic)
-                        else {
-                            return Err(malformed(format!("unknown channel {:?}", c.topic)));
-                        };
-                        if c.message_encoding != "json" {
-                            return Err(malformed(format!(
-                                "channel {} has encoding {:?}, not json",
-                                c.topic, c.message_encoding
-                            )));
+                    Record::Chunk { header, data } => {
+                        let content =
+                            chunk_content(&header, &data).map_err(|e| damaged(offset, e))?;
+                        for record in chunk_records(&content) {
+                            let (opcode, body) = record.map_err(|e| damaged(offset, e))?;
+                            take(
+                                mcap::parse_record(opcode, body).map_err(|e| damaged(offset, e))?,
+                            )?;
                         }
-                        topics.insert(c.id, topic);
                     }
-                    Record::Message { header, data } => match topics.get(&header.channel_id) {
-                        Some(Topic::Frames) => frames.push(
-                            serde_json::from_slice::<RecordedFrame>(&data)
-                                .map_err(|e| json_err("/frames", e))?,
-                        ),
-                        Some(Topic::Events) => events.push(
-                            serde_json::from_slice::<Event>(&data)
-                                .map_err(|e| json_err("/events", e))?,
-                        ),
-                        Some(_) => {}
-                        None => {
-                            return Err(malformed(format!(
-                                "message on channel {} before its channel record",
-                                header.channel_id
-                            )));
-                        }
-                    },
-                    Record::Metadata(m) if m.name == META_SCENARIO => scenario = Some(m.metadata),
-                    Record::Metadata(m) if m.name == META_RUN => run = Some(m.metadata),
-                    Record::Attachment { header, data, .. } if header.name == INITIAL_LIFE => {
-                        initial_life = Some(data.into_owned());
-                    }
-                    Record::Footer(_) => footer_seen = true,
-                    _ => {}
+                    record => take(record)?,
                 }
             }
         }
@@ -812,6 +827,62 @@ fn parse_recording(mut input: impl Read, path: &Path) -> Result<Recording, Recor
         frames,
         events,
         ends_early_at,
+    })
+}
+
+/// A chunk's records, decompressed and checked against its header's size
+/// and CRC. The reader reads them here, not in the MCAP library: its own
+/// path through an uncompressed chunk underflows on a record that claims
+/// more bytes than the chunk has left (found by fuzzing `rig replay`).
+fn chunk_content(header: &ChunkHeader, data: &[u8]) -> Result<Vec<u8>, McapError> {
+    let size = usize::try_from(header.uncompressed_size)
+        .ok()
+        .filter(|s| *s <= RECORD_LIMIT_BYTES)
+        .ok_or(McapError::ChunkBufferTooLarge(header.uncompressed_size))?;
+    let content = match header.compression.as_str() {
+        "" => data.to_vec(),
+        "zstd" => zstd::bulk::decompress(data, size)
+            .map_err(|e| McapError::DecompressionError(e.to_string()))?,
+        other => return Err(McapError::UnsupportedCompression(other.to_owned())),
+    };
+    if content.len() != size {
+        return Err(McapError::BadChunkLength {
+            header: header.uncompressed_size,
+            available: content.len() as u64,
+        });
+    }
+    let calculated = crc32fast::hash(&content);
+    if header.uncompressed_crc != 0 && header.uncompressed_crc != calculated {
+        return Err(McapError::BadChunkCrc {
+            saved: header.uncompressed_crc,
+            calculated,
+        });
+    }
+    Ok(content)
+}
+
+/// The (opcode, body) of each record in a chunk's content, every length
+/// checked against what is left.
+fn chunk_records(mut rest: &[u8]) -> impl Iterator<Item = Result<(u8, &[u8]), McapError>> {
+    std::iter::from_fn(move || {
+        if rest.is_empty() {
+            return None;
+        }
+        let record = rest.split_first_chunk::<9>().and_then(|(head, tail)| {
+            let len = usize::try_from(u64::from_le_bytes(head[1..].try_into().ok()?)).ok()?;
+            let body = tail.get(..len)?;
+            Some((head[0], body, &tail[len..]))
+        });
+        match record {
+            Some((opcode, body, tail)) => {
+                rest = tail;
+                Some(Ok((opcode, body)))
+            }
+            None => {
+                rest = &[];
+                Some(Err(McapError::UnexpectedEoc))
+            }
+        }
     })
 }
 
