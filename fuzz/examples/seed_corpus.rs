@@ -140,7 +140,11 @@ fn main() -> std::io::Result<()> {
         ("sweep", "sweeps"),
         ("dock_design", "docks"),
     ] {
-        write_all(&corpus.join(target), "seed", &text_files(&root.join(folder))?)?;
+        write_all(
+            &corpus.join(target),
+            "seed",
+            &text_files(&root.join(folder))?,
+        )?;
     }
     write_all(&corpus.join("recording"), "seed", &recordings(&root)?)?;
     Ok(())
@@ -165,12 +169,26 @@ fn text_files(dir: &Path) -> std::io::Result<Vec<Vec<u8>>> {
 fn recordings(root: &Path) -> std::io::Result<Vec<Vec<u8>>> {
     let out = std::env::temp_dir().join(format!("emergent-seed-{}", std::process::id()));
     let scenario = root.join("scenarios/dock-approach.toml");
-    let args = ["rig", "run", &scenario.display().to_string(), "--out", &out.display().to_string()];
-    let args = args.into_iter().chain(["--duration-s", "2", "--quiet"]).map(Into::into);
-    assert_eq!(emergent_hil::cli::main_with(args), emergent_hil::exit::SUCCESS);
+    let args = [
+        "rig",
+        "run",
+        &scenario.display().to_string(),
+        "--out",
+        &out.display().to_string(),
+    ];
+    let args = args
+        .into_iter()
+        .chain(["--duration-s", "2", "--quiet"])
+        .map(Into::into);
+    assert_eq!(
+        emergent_hil::cli::main_with(args),
+        emergent_hil::exit::SUCCESS
+    );
     let whole = std::fs::read(out.join("telemetry.mcap"))?;
     std::fs::remove_dir_all(&out)?;
-    Ok((1..=16).map(|k| whole[..whole.len() * k / 16].to_vec()).collect())
+    Ok((1..=16)
+        .map(|k| whole[..whole.len() * k / 16].to_vec())
+        .collect())
 }
 
 /// Each message as a frame.

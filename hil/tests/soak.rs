@@ -114,7 +114,7 @@ fn three_days_of_life_grow_neither_the_heap_nor_the_work_per_tick() {
     let mut err = std::io::stderr();
     let _ = writeln!(
         err,
-        "| run | hours lived | wall (s) | real time × | heap held after (bytes) | allocations in the run | resident (MiB) | brownouts | RV32 instructions worst / median |\n|---|---|---|---|---|---|---|---|---|"
+        "| run | hours lived | wall (s) | real time × | heap held after (bytes) | allocations in the run | resident after the run / after QEMU (MiB) | brownouts | RV32 instructions worst / median |\n|---|---|---|---|---|---|---|---|---|"
     );
     let mut held = Vec::new();
     let mut resident = Vec::new();
@@ -145,18 +145,20 @@ fn three_days_of_life_grow_neither_the_heap_nor_the_work_per_tick() {
         let stats = region.change();
         let held_now = HEAP.stats().bytes_allocated as i64 - HEAP.stats().bytes_deallocated as i64;
         held.push(held_now);
-        resident.push(resident_bytes());
+        let resident_after_run = resident_bytes();
+        resident.push(resident_after_run);
         let cost = image.as_deref().map(|i| board_cost(i, &scenario, &life));
         if let Some(c) = cost {
             costs.push(c);
         }
         let _ = writeln!(
             err,
-            "| {} | {:.0} | {wall_s:.0} | {:.0} | {held_now} | {} | {:.1} | {} | {} |",
+            "| {} | {:.0} | {wall_s:.0} | {:.0} | {held_now} | {} | {:.1} / {:.1} | {} | {} |",
             k + 1,
             f64::from(k + 1) * RUN_S / 3600.0,
             RUN_S / wall_s,
             stats.allocations,
+            resident_after_run as f64 / (1024.0 * 1024.0),
             resident_bytes() as f64 / (1024.0 * 1024.0),
             outcome.summary.brownouts,
             cost.map_or("(no QEMU)".into(), |(w, m)| format!("{w} / {m}")),
