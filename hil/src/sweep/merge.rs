@@ -169,7 +169,7 @@ pub struct Group {
 /// the same seeds, beyond chance: in the first two, that it learns more
 /// over its life; in the last two, that it docks itself more often and
 /// needs fewer rescues (the lures matter, a mechanism helps).
-pub const PAIRED: [(&str, &str); 5] = [
+pub const PAIRED: [(&str, &str); 6] = [
     (
         "self_dock_rate_gain_per_h",
         "self-dock rate gain (2nd − 1st half), full − condition",
@@ -186,6 +186,10 @@ pub const PAIRED: [(&str, &str); 5] = [
     (
         "homed_lived",
         "homed from far after its life (share), full − condition",
+    ),
+    (
+        "homing_gain",
+        "homed, life − newborn (share), full − condition",
     ),
 ];
 
@@ -231,6 +235,12 @@ fn by_seed(rows: &[&Row]) -> BTreeMap<u64, [Option<f64>; PAIRED.len()]> {
                     Some(l.self_docks_per_alive_h),
                     Some(f64::from(s.rescues) / days),
                     homing.and_then(|h| HomingTrials::homed_share(&h.lived)),
+                    homing.and_then(|h| {
+                        Some(
+                            HomingTrials::homed_share(&h.lived)?
+                                - HomingTrials::homed_share(&h.newborn)?,
+                        )
+                    }),
                 ],
             )
         })
@@ -900,6 +910,9 @@ mod tests {
         let d = &merged.paired[0].differences;
         // Per seed: 3/4, 3/4, 1/4 more homed with the lures than masked.
         assert!(close(&d["homed_lived"], 7.0 / 12.0), "{d:?}");
+        // Gains per seed, full 3/4, 2/4, 2/4 against masked 0, −1/4, 1/4:
+        // a life gains full 3/4, 3/4 and 1/4 more than it gains masked.
+        assert!(close(&d["homing_gain"], 7.0 / 12.0), "{d:?}");
         // Rows without trials have no homing figures at all.
         let plain = table(vec![row("full", 1, 0.1, 1), row("x", 1, 0.0, 2)]);
         assert!(!plain.groups[0].figures.contains_key("homed_lived"));
