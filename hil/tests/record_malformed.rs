@@ -1,6 +1,8 @@
 //! Invariant defended: `read_recording` of any byte string — a valid
 //! recording truncated anywhere, or with any byte flipped — returns a value
-//! or a `RecordError`, and never panics. Truncations are always errors.
+//! or a `RecordError`, and never panics. A truncation is an error, or (past
+//! a complete chunk, as a killed run leaves it) the recording's first ticks
+//! exactly, marked as ending at the cut.
 
 mod record_common;
 
@@ -48,10 +50,17 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
 
     #[test]
-    fn a_truncated_recording_is_an_error(cut in 0usize..1_000_000) {
+    fn a_truncated_recording_is_an_error_or_its_first_ticks(cut in 0usize..1_000_000) {
         let bytes = valid();
         let cut = cut % bytes.len();
-        prop_assert!(read_recording_bytes(&bytes[..cut]).is_err());
+        if let Ok(prefix) = read_recording_bytes(&bytes[..cut]) {
+            let whole = read_recording_bytes(bytes).expect("valid");
+            prop_assert_eq!(prefix.ends_early_at, Some(cut as u64));
+            prop_assert!(!prefix.frames.is_empty());
+            prop_assert!(prefix.frames.len() <= whole.frames.len());
+            prop_assert_eq!(&prefix.frames[..], &whole.frames[..prefix.frames.len()]);
+            prop_assert_eq!(prefix.meta, whole.meta);
+        }
     }
 
     #[test]
