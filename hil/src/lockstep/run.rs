@@ -14,6 +14,7 @@ use emergent_twin::world::World;
 
 use super::{Lockstep, LockstepEnd, Tick};
 use crate::body_adapter::{ACTUATORS, SENSORS};
+use crate::comparator::Controller;
 use crate::error::RigError;
 use crate::expectation::Checker;
 use crate::life::StartingLife;
@@ -219,9 +220,17 @@ pub fn run(
         path: options.out_dir.clone(),
         source: e,
     })?;
+    // A comparator keeps no organism life: its file is its own.
+    let organism = scenario.run.controller == Controller::Organism;
     let life = match &options.life {
         Some(path) => StartingLife::read(path)?
-            .map(|l| l.on_new_battery(&scenario.config::<SENSORS, ACTUATORS>()?))
+            .map(|l| {
+                if organism {
+                    l.on_new_battery(&scenario.config::<SENSORS, ACTUATORS>()?)
+                } else {
+                    Ok(l)
+                }
+            })
             .transpose()?,
         None => None,
     };
