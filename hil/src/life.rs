@@ -58,7 +58,7 @@ impl StartingLife {
 
 impl StartingLife {
     /// The same life woken on a run's own cell: restored into `config`'s
-    /// body with [`Organism::new_battery`], and encoded again. A run's twin
+    /// body with [`Organism::restart_couplings`], and encoded again. A run's twin
     /// starts its battery at the scenario's charge, so the gauge estimate
     /// the life ended with belongs to another cell. Every backend is given
     /// these bytes, so they still agree.
@@ -66,7 +66,7 @@ impl StartingLife {
     /// # Errors
     /// [`RigError::Life`] if the life does not restore into `config`.
     ///
-    /// [`Organism::new_battery`]: emergent_firmware::organism::Organism::new_battery
+    /// [`Organism::restart_couplings`]: emergent_firmware::organism::Organism::restart_couplings
     pub fn on_new_battery(
         &self,
         config: &OrganismConfig<SENSORS, ACTUATORS>,
@@ -83,7 +83,7 @@ impl StartingLife {
             .map_err(|e| failed(LinkError::LifeState(e)))?;
         life_state::restore(&mut *organism, &mut &self.blob[..])
             .map_err(|e| failed(LinkError::LifeState(e)))?;
-        organism.new_battery();
+        organism.restart_couplings();
         let mut blob = vec![0u8; life_state::max_blob_len(SENSORS, ACTUATORS, CAPACITY)];
         let n = life_state::encode(&*organism, header.sequence, &mut blob)
             .map_err(|e| failed(LinkError::Configuration(format!("{e:?}"))))?;

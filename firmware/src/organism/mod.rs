@@ -387,7 +387,7 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
         self.config.clone_from(config);
         self.derived = Derived::of(config);
         self.life = Life::newborn(Rng::from_seed(config.seed));
-        self.new_battery();
+        self.restart_couplings();
         for (count, a) in self
             .life
             .previous_counts
@@ -404,7 +404,7 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
     /// gauge takes its next reading from the cell's voltage, as a gauge
     /// chip does at power-up: for a life that wakes on a cell other than
     /// the one it last measured. A boot on the same cell keeps the estimate.
-    pub fn new_battery(&mut self) {
+    pub fn restart_couplings(&mut self) {
         let states = self.life.coupling_state.iter_mut();
         for (state, c) in states.zip(&self.config.couplings) {
             *state = c.initial_state();
