@@ -20,7 +20,7 @@ use crate::body_adapter::{ACTUATORS, SENSORS};
 use crate::error::RigError;
 use crate::input_file;
 use crate::link::LinkError;
-use crate::link::native::{CAPACITY, NativeOrganism};
+use crate::link::native::{NativeOrganism, encode_life};
 use crate::signals::VARIABLES;
 
 /// A life-state blob to start a run from, and the file it came from (which
@@ -54,9 +54,7 @@ impl StartingLife {
             blob,
         }))
     }
-}
 
-impl StartingLife {
     /// The same life woken on a run's own cell: restored into `config`'s
     /// body with [`Organism::restart_couplings`], and encoded again. A run's twin
     /// starts its battery at the scenario's charge, so the gauge estimate
@@ -84,13 +82,9 @@ impl StartingLife {
         life_state::restore(&mut *organism, &mut &self.blob[..])
             .map_err(|e| failed(LinkError::LifeState(e)))?;
         organism.restart_couplings();
-        let mut blob = vec![0u8; life_state::max_blob_len(SENSORS, ACTUATORS, CAPACITY)];
-        let n = life_state::encode(&*organism, header.sequence, &mut blob)
-            .map_err(|e| failed(LinkError::Configuration(format!("{e:?}"))))?;
-        blob.truncate(n);
         Ok(Self {
             path: self.path.clone(),
-            blob,
+            blob: encode_life(&organism, header.sequence).map_err(failed)?,
         })
     }
 }
@@ -219,12 +213,9 @@ mod tests {
             lived.tick(&SensorFrame::zeroed(t));
         }
         assert_ne!(lived.life().coupling_state, newborn_gauges, "gauges read");
-        let mut blob = vec![0u8; life_state::max_blob_len(SENSORS, ACTUATORS, CAPACITY)];
-        let n = life_state::encode(&*lived, 3, &mut blob).expect("encodes");
-        blob.truncate(n);
         let life = StartingLife {
             path: PathBuf::from("life.bin"),
-            blob,
+            blob: encode_life(&lived, 3).expect("encodes"),
         };
 
         let woken = life.on_new_battery(&config).expect("restores");

@@ -30,6 +30,7 @@ use emergent_hil::link::serial::SerialOptions;
 use emergent_hil::lockstep::{self, Outputs, RunOptions};
 use emergent_hil::progress::Progress;
 use emergent_hil::scenario::Scenario;
+use emergent_hil::sweep::plan::set_path;
 use emergent_properties::restless_frame;
 use stats_alloc::{INSTRUMENTED_SYSTEM, Region, StatsAlloc};
 
@@ -53,22 +54,14 @@ fn segment(k: u32) -> Scenario {
     let path = root().join("scenarios/first-life.toml");
     let text = std::fs::read_to_string(&path).expect("first-life.toml");
     let mut table: toml::Table = text.parse().expect("TOML");
-    let set = |t: &mut toml::Table, keys: &[&str], v: toml::Value| {
-        let (last, parents) = keys.split_last().expect("a key");
-        let mut at = t;
-        for key in parents {
-            at = at
-                .entry(*key)
-                .or_insert_with(|| toml::Value::Table(toml::Table::new()))
-                .as_table_mut()
-                .expect("a table");
-        }
-        at.insert((*last).to_owned(), v);
-    };
-    set(&mut table, &["run", "duration_s"], RUN_S.into());
-    set(&mut table, &["run", "seed"], i64::from(6 + k).into());
-    set(&mut table, &["world", "power", "capacity_ah"], 0.25.into());
-    set(&mut table, &["world", "power", "initial_soc"], 0.6.into());
+    for (key, value) in [
+        ("run.duration_s", RUN_S.into()),
+        ("run.seed", i64::from(6 + k).into()),
+        ("world.power.capacity_ah", 0.25.into()),
+        ("world.power.initial_soc", 0.6.into()),
+    ] {
+        set_path(&mut table, key, &value).expect("a scenario key");
+    }
     table.insert("expectations".into(), toml::Value::Array(Vec::new()));
     Scenario::parse(&toml::to_string(&table).expect("writes"), "soak").expect("the soak scenario")
 }

@@ -136,11 +136,7 @@ impl Link for NativeLink {
     }
 
     fn life_state(&mut self) -> Result<Vec<u8>, LinkError> {
-        let mut blob = vec![0u8; life_state::max_blob_len(SENSORS, ACTUATORS, CAPACITY)];
-        let n = life_state::encode(&*self.organism, 0, &mut blob)
-            .map_err(|e| LinkError::Configuration(format!("{e:?}")))?;
-        blob.truncate(n);
-        Ok(blob)
+        encode_life(&self.organism, 0)
     }
 
     fn restore_life(&mut self, blob: &[u8]) -> Result<(), LinkError> {
@@ -155,4 +151,16 @@ impl Link for NativeLink {
         }
         Ok(())
     }
+}
+
+/// The whole life of `organism` as a blob with snapshot number `sequence`.
+///
+/// # Errors
+/// [`LinkError::Configuration`] if it does not encode.
+pub fn encode_life(organism: &NativeOrganism, sequence: u32) -> Result<Vec<u8>, LinkError> {
+    let mut blob = vec![0u8; life_state::max_blob_len(SENSORS, ACTUATORS, CAPACITY)];
+    let n = life_state::encode(organism, sequence, &mut blob)
+        .map_err(|e| LinkError::Configuration(format!("{e:?}")))?;
+    blob.truncate(n);
+    Ok(blob)
 }

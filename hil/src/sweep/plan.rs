@@ -63,11 +63,7 @@ impl Shard {
 
 /// Sets `value` at the dotted `key` of `table`, creating tables on the way;
 /// a table value merges into an existing table key by key.
-pub(super) fn set_path(
-    table: &mut toml::Table,
-    key: &str,
-    value: &toml::Value,
-) -> Result<(), String> {
+pub fn set_path(table: &mut toml::Table, key: &str, value: &toml::Value) -> Result<(), String> {
     let mut parts = key.split('.');
     let last = parts.next_back().unwrap_or(key);
     let mut here = table;
