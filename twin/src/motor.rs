@@ -208,6 +208,16 @@ impl Motor {
         supply_v / self.config.circuit_resistance_ohm()
     }
 
+    /// How steeply the wheel torque falls with wheel speed, N·m·s/rad: back-EMF
+    /// through the winding plus viscous friction, seen at the wheel. A model
+    /// that integrates a light wheel needs it to stay stable.
+    pub fn wheel_damping_nm_s_per_rad(&self) -> f64 {
+        let c = &self.config;
+        let shaft = c.k_t_nm_per_a * c.k_t_nm_per_a / c.circuit_resistance_ohm()
+            + c.viscous_nm_s_per_rad;
+        shaft * c.gear_ratio * c.gear_ratio * c.gearbox_efficiency
+    }
+
     /// Steady free-running wheel speed at full duty, friction included:
     /// where `k_t·(v − k_e·ω)/r = τ_c + b·ω`. Ideal (frictionless) it is `v / k_e / gear_ratio`.
     pub fn no_load_wheel_speed_rad_s(&self, supply_v: f64) -> f64 {

@@ -142,7 +142,7 @@ impl World {
         let dt_s = ip.dt;
 
         let arena = Arena::build(&cfg.arena, &mut physics)?;
-        let robot = RobotBody::build(&cfg.robot, &mut physics);
+        let robot = RobotBody::build(&cfg.robot, cfg.physics.fidelity, &mut physics);
         let dock = DockGeometry::build(
             &cfg.dock,
             cfg.robot.chassis_radius_m,
@@ -241,15 +241,16 @@ impl World {
     fn substep(&mut self) -> Option<RailEvent> {
         let dt = self.dt_s;
         self.robot.clear_forces(&mut self.physics.bodies);
+        let spring_bumper_n = self
+            .springs
+            .apply(&self.dock, &self.robot, &mut self.physics, dt);
         let speeds = self.robot.wheel_speeds_rad_s(&self.physics.bodies);
         let torques = self
             .power
             .motor_torques([self.command.left_duty, self.command.right_duty], speeds);
+        let damping = self.power.motor_damping();
         self.robot
-            .apply_wheel_torques(&mut self.physics.bodies, torques);
-        let spring_bumper_n = self
-            .springs
-            .apply(&self.dock, &self.robot, &mut self.physics, dt);
+            .drive_wheels(&mut self.physics, torques, damping, dt);
         self.physics.step();
         // The magnet's pull may outweigh the push on the shell: the switch then
         // rests open, it does not read a negative force.
@@ -516,6 +517,7 @@ impl World {
             h.f32(pin.force_n);
         }
         h.f32(self.springs.stop_compression_m);
+        self.robot.hash_into(&mut h);
         for v in [
             self.command.left_duty,
             self.command.right_duty,

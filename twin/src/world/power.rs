@@ -132,6 +132,17 @@ impl PowerTrain {
         torque
     }
 
+    /// Each motor's [`Motor::wheel_damping_nm_s_per_rad`]; zero while the rail
+    /// is off, since a coasting bridge leaves the winding open.
+    pub fn motor_damping(&self) -> [f32; 2] {
+        if self.rail_on() {
+            self.motors
+                .map(|m| m.wheel_damping_nm_s_per_rad() as f32)
+        } else {
+            [0.0; 2]
+        }
+    }
+
     /// Advances the electrics by one substep. `contact` is the closed charging
     /// loop, if the pins close it; `local_air_c` is the air around the robot,
     /// `dock_block_c` the station's contact block. Returns a rail transition.

@@ -27,7 +27,7 @@ pub use arena::{
     ArenaConfig, DayCycleConfig, LightConfig, LightKind, ObstacleConfig, ObstacleShape,
 };
 pub use dock::{BeamConfig, DockConfig, LureConfig, MagnetConfig, PinConfig, SoftStopConfig};
-pub use physics::PhysicsConfig;
+pub use physics::{Fidelity, PhysicsConfig};
 pub use pose::{MountPose, PlanarPose};
 pub use power::PowerConfig;
 pub use robot::{BumperConfig, PadConfig, RobotConfig};

@@ -15,6 +15,22 @@ pub struct PhysicsConfig {
     pub solver_iterations: u32,
     /// Gravity magnitude, m/s².
     pub gravity_m_s2: f32,
+    /// How the wheels meet the floor.
+    pub fidelity: Fidelity,
+}
+
+/// How the wheels meet the floor: the reference a dock is designed against, or
+/// a cheaper model for long runs, held to the reference by the fidelity tests.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Fidelity {
+    /// Wheel bodies on revolute joints: rapier resolves tyre grip and the
+    /// gearbox's friction with the rest of the contacts.
+    #[default]
+    Reference,
+    /// The wheels are colliders of the chassis and their grip is solved
+    /// analytically: one body instead of three and no joints.
+    Fast,
 }
 
 impl Default for PhysicsConfig {
@@ -23,6 +39,7 @@ impl Default for PhysicsConfig {
             physics_hz: 240.0,
             solver_iterations: 4,
             gravity_m_s2: 9.81,
+            fidelity: Fidelity::Reference,
         }
     }
 }

@@ -1,10 +1,12 @@
-//! The robot body in rapier: a round chassis, two driven wheels on revolute
-//! joints, a low-friction caster ball, the front bumper switch and the geometry of
-//! the nose pads.
+//! The robot body in rapier: a round chassis, two driven wheels, a low-friction
+//! caster ball, the front bumper switch and the geometry of the nose pads.
 //!
-//! What it does: builds the bodies from [`RobotConfig`], applies wheel torques
-//! (with the equal and opposite reaction on the chassis), measures wheel speeds
-//! relative to the chassis, sums contact forces on the bumper arc, teleports.
+//! What it does: builds the bodies from [`RobotConfig`] at a [`Fidelity`],
+//! drives the wheels (with the equal and opposite reaction on the chassis),
+//! measures wheel speeds relative to the chassis, sums contact forces on the
+//! bumper arc, teleports. At the reference fidelity the wheels are bodies on
+//! revolute joints; at the fast one they are colliders of the chassis and
+//! [`rolling`] solves their grip.
 //!
 //! What it must not know: the motor's electrical model (it receives torques), the
 //! dock (pin forces arrive as external forces), sensors.
@@ -13,10 +15,14 @@
 //! is positive when the wheel drives the robot forward; user forces are cleared
 //! and re-applied every substep, so nothing leaks from one substep into the next.
 
+mod rolling;
+
 use super::detmath as dm;
+use super::noise::Fnv1a64;
 use rapier3d::prelude::*;
 
-use super::config::{PlanarPose, RobotConfig};
+use super::config::{Fidelity, PlanarPose, RobotConfig};
+use rolling::{RollingWheels, Support};
 
 /// Collision group of everything fixed: floor, walls, obstacles, dock.
 pub const GROUP_STATIC: Group = Group::GROUP_1;
@@ -43,8 +49,7 @@ pub fn floor_groups() -> InteractionGroups {
 pub struct RobotBody {
     /// The chassis rigid body.
     pub chassis: RigidBodyHandle,
-    /// Left, right wheel bodies.
-    pub wheels: [RigidBodyHandle; 2],
+    wheels: Wheels,
     /// The chassis shell collider (the bumper and pads are arcs of it).
     pub shell: ColliderHandle,
     /// Chassis radius, metres.
@@ -55,6 +60,15 @@ pub struct RobotBody {
     pub wheel_radius_m: f32,
     wheel_anchor: [Vector; 2],
     bumper_cos_half_arc: f32,
+}
+
+/// How the wheels are modelled, by [`Fidelity`].
+#[derive(Debug, Clone)]
+enum Wheels {
+    /// Left, right wheel bodies on revolute joints.
+    Jointed([RigidBodyHandle; 2]),
+    /// Tyres on the chassis, their grip solved analytically.
+    Rolling(RollingWheels),
 }
 
 /// Chassis local → world for a planar pose at body height `z_m`.
@@ -73,7 +87,7 @@ pub fn upright() -> Rotation {
 impl RobotBody {
     /// Builds the robot at its start pose.
     #[must_use = "the bodies are in the world, but their handles are only in the returned robot"]
-    pub fn build(cfg: &RobotConfig, world: &mut PhysicsWorld) -> Self {
+    pub fn build(cfg: &RobotConfig, fidelity: Fidelity, world: &mut PhysicsWorld) -> Self {
         let radius = cfg.chassis_radius_m;
         let half_h = 0.5 * cfg.chassis_height_m;
         // The chassis body origin sits at the shell's centre.
@@ -86,11 +100,27 @@ impl RobotBody {
         let i_xy = chassis_mass
             * (3.0 * radius * radius + cfg.chassis_height_m * cfg.chassis_height_m)
             / 12.0;
-        let mass_props = MassProperties::new(
+        let wheel_z = cfg.wheel_radius_m - body_z;
+        let half_track = 0.5 * cfg.wheel_track_m;
+        let wheel_anchor = [
+            Vector::new(cfg.axle_offset_x_m, half_track, wheel_z),
+            Vector::new(cfg.axle_offset_x_m, -half_track, wheel_z),
+        ];
+        let wheel_i = 0.5 * cfg.wheel_mass_kg * cfg.wheel_radius_m * cfg.wheel_radius_m;
+        let wheel_props = |at: Vector| {
+            MassProperties::new(at, cfg.wheel_mass_kg, Vector::new(wheel_i, wheel_i, wheel_i))
+        };
+        let mut mass_props = MassProperties::new(
             Vector::new(cfg.com_offset_x_m, 0.0, -0.3 * half_h),
             chassis_mass,
             Vector::new(i_xy, i_xy, i_z),
         );
+        if fidelity == Fidelity::Fast {
+            // The wheels ride on the chassis: their mass and inertia join it.
+            for anchor in wheel_anchor {
+                mass_props = mass_props + wheel_props(anchor);
+            }
+        }
         let chassis = world.insert_body(
             RigidBodyBuilder::dynamic()
                 .pose(pose)
@@ -111,64 +141,76 @@ impl RobotBody {
             Some(chassis),
         );
         // The caster ball hangs from the chassis floor and just touches the ground.
-        let caster_z = cfg.caster_radius_m - body_z;
-        let caster_groups =
-            InteractionGroups::new(GROUP_CHASSIS, GROUP_FLOOR, InteractionTestMode::And);
-        world.insert_collider(
-            ColliderBuilder::ball(cfg.caster_radius_m)
-                .translation(Vector::new(cfg.caster_offset_x_m, 0.0, caster_z))
-                .density(0.0)
-                .friction(cfg.caster_friction)
-                .friction_combine_rule(CoefficientCombineRule::Min)
-                .collision_groups(caster_groups),
-            Some(chassis),
-        );
-
-        let wheel_z = cfg.wheel_radius_m - body_z;
-        let half_track = 0.5 * cfg.wheel_track_m;
-        let wheel_anchor = [
-            Vector::new(cfg.axle_offset_x_m, half_track, wheel_z),
-            Vector::new(cfg.axle_offset_x_m, -half_track, wheel_z),
-        ];
-        let wheel_groups =
-            InteractionGroups::new(GROUP_WHEEL, GROUP_FLOOR, InteractionTestMode::And);
-        let wheel_i = 0.5 * cfg.wheel_mass_kg * cfg.wheel_radius_m * cfg.wheel_radius_m;
-        let mut wheels = [chassis; 2];
-        for (slot, anchor) in wheels.iter_mut().zip(wheel_anchor) {
-            let wheel_pose = pose * Pose::from_translation(anchor);
-            let wheel = world.insert_body(
-                RigidBodyBuilder::dynamic()
-                    .pose(wheel_pose)
-                    .can_sleep(false)
-                    .additional_mass_properties(MassProperties::new(
-                        Vector::ZERO,
-                        cfg.wheel_mass_kg,
-                        Vector::new(wheel_i, wheel_i, wheel_i),
-                    )),
-            );
-            // A ball tyre: a single, smooth contact point on floor and ramp, which a
-            // cylinder's rim would turn into edge chatter.
-            world.insert_collider(
-                ColliderBuilder::ball(cfg.wheel_radius_m)
-                    .density(0.0)
-                    .friction(cfg.wheel_friction)
-                    .friction_combine_rule(CoefficientCombineRule::Max)
-                    .collision_groups(wheel_groups),
-                Some(wheel),
-            );
-            // The gearbox's dry friction at the wheel, as a joint motor driving to
-            // zero relative speed with a bounded torque: Coulomb friction that also
-            // holds a parked robot against the dock's pin springs.
-            let joint = RevoluteJointBuilder::new(Vector::Y)
-                .local_anchor1(anchor)
-                .local_anchor2(Vector::ZERO)
-                .contacts_enabled(false)
-                .motor_model(MotorModel::ForceBased)
-                .motor_velocity(0.0, 10.0)
-                .motor_max_force(cfg.gearbox_friction_nm);
-            world.insert_impulse_joint(chassis, wheel, joint);
-            *slot = wheel;
-        }
+        let caster = Vector::new(cfg.caster_offset_x_m, 0.0, cfg.caster_radius_m - body_z);
+        let wheels = match fidelity {
+            Fidelity::Reference => {
+                let caster_groups =
+                    InteractionGroups::new(GROUP_CHASSIS, GROUP_FLOOR, InteractionTestMode::And);
+                world.insert_collider(
+                    ColliderBuilder::ball(cfg.caster_radius_m)
+                        .translation(caster)
+                        .density(0.0)
+                        .friction(cfg.caster_friction)
+                        .friction_combine_rule(CoefficientCombineRule::Min)
+                        .collision_groups(caster_groups),
+                    Some(chassis),
+                );
+                let wheel_groups =
+                    InteractionGroups::new(GROUP_WHEEL, GROUP_FLOOR, InteractionTestMode::And);
+                let mut wheels = [chassis; 2];
+                for (slot, anchor) in wheels.iter_mut().zip(wheel_anchor) {
+                    let wheel_pose = pose * Pose::from_translation(anchor);
+                    let wheel = world.insert_body(
+                        RigidBodyBuilder::dynamic()
+                            .pose(wheel_pose)
+                            .can_sleep(false)
+                            .additional_mass_properties(wheel_props(Vector::ZERO)),
+                    );
+                    // A ball tyre: a single, smooth contact point on floor and ramp, which a
+                    // cylinder's rim would turn into edge chatter.
+                    world.insert_collider(
+                        ColliderBuilder::ball(cfg.wheel_radius_m)
+                            .density(0.0)
+                            .friction(cfg.wheel_friction)
+                            .friction_combine_rule(CoefficientCombineRule::Max)
+                            .collision_groups(wheel_groups),
+                        Some(wheel),
+                    );
+                    // The gearbox's dry friction at the wheel, as a joint motor driving to
+                    // zero relative speed with a bounded torque: Coulomb friction that also
+                    // holds a parked robot against the dock's pin springs.
+                    let joint = RevoluteJointBuilder::new(Vector::Y)
+                        .local_anchor1(anchor)
+                        .local_anchor2(Vector::ZERO)
+                        .contacts_enabled(false)
+                        .motor_model(MotorModel::ForceBased)
+                        .motor_velocity(0.0, 10.0)
+                        .motor_max_force(cfg.gearbox_friction_nm);
+                    world.insert_impulse_joint(chassis, wheel, joint);
+                    *slot = wheel;
+                }
+                Wheels::Jointed(wheels)
+            }
+            Fidelity::Fast => {
+                let tyre = |anchor| Support {
+                    anchor,
+                    radius_m: cfg.wheel_radius_m,
+                    friction: cfg.wheel_friction,
+                    grips: true,
+                };
+                let caster = Support {
+                    anchor: caster,
+                    radius_m: cfg.caster_radius_m,
+                    friction: cfg.caster_friction,
+                    grips: false,
+                };
+                Wheels::Rolling(RollingWheels::new(
+                    [tyre(wheel_anchor[0]), tyre(wheel_anchor[1]), caster],
+                    wheel_i,
+                    cfg.gearbox_friction_nm,
+                ))
+            }
+        };
 
         Self {
             chassis,
@@ -202,32 +244,55 @@ impl RobotBody {
 
     /// Wheel angular velocities relative to the chassis, rad/s, positive forward.
     pub fn wheel_speeds_rad_s(&self, bodies: &RigidBodySet) -> [f32; 2] {
+        let wheels = match &self.wheels {
+            Wheels::Jointed(wheels) => wheels,
+            Wheels::Rolling(rolling) => return rolling.speeds_rad_s(),
+        };
         let Some(c) = bodies.get(self.chassis) else {
             return [0.0; 2];
         };
         let axis = c.rotation() * Vector::Y;
         let wc = c.angvel();
-        self.wheels
-            .map(|w| bodies.get(w).map_or(0.0, |b| (b.angvel() - wc).dot(axis)))
+        wheels.map(|w| bodies.get(w).map_or(0.0, |b| (b.angvel() - wc).dot(axis)))
     }
 
     /// Clears last substep's user forces on all robot bodies.
     pub fn clear_forces(&self, bodies: &mut RigidBodySet) {
-        for h in [self.chassis, self.wheels[0], self.wheels[1]] {
-            if let Some(b) = bodies.get_mut(h) {
+        let wheels = match &self.wheels {
+            Wheels::Jointed(wheels) => wheels.as_slice(),
+            Wheels::Rolling(_) => &[],
+        };
+        for h in core::iter::once(&self.chassis).chain(wheels) {
+            if let Some(b) = bodies.get_mut(*h) {
                 b.reset_forces(false);
                 b.reset_torques(false);
             }
         }
     }
 
-    /// Applies motor torques at the wheels; the gearbox housing pushes back on the chassis.
-    pub fn apply_wheel_torques(&self, bodies: &mut RigidBodySet, torque_nm: [f32; 2]) {
+    /// Drives the wheels with this substep's motor torques; the gearbox housing
+    /// pushes back on the chassis. `damping` is each motor's torque slope
+    /// against wheel speed. Call it after every other force of the substep is
+    /// on the chassis: the fast wheels' grip holds against them.
+    pub fn drive_wheels(
+        &mut self,
+        world: &mut PhysicsWorld,
+        torque_nm: [f32; 2],
+        damping: [f32; 2],
+        dt_s: f32,
+    ) {
+        let wheels = match &mut self.wheels {
+            Wheels::Jointed(wheels) => wheels,
+            Wheels::Rolling(rolling) => {
+                return rolling.drive(world, self.chassis, torque_nm, damping, dt_s);
+            }
+        };
+        let bodies = &mut world.bodies;
         let axis = bodies
             .get(self.chassis)
             .map_or(Vector::Y, |c| c.rotation() * Vector::Y);
         let mut reaction = Vector::ZERO;
-        for (w, t) in self.wheels.iter().zip(torque_nm) {
+        for (w, t) in wheels.iter().zip(torque_nm) {
             if let Some(b) = bodies.get_mut(*w) {
                 b.add_torque(axis * t, true);
                 reaction -= axis * t;
@@ -235,6 +300,15 @@ impl RobotBody {
         }
         if let Some(c) = bodies.get_mut(self.chassis) {
             c.add_torque(reaction, true);
+        }
+    }
+
+    /// Mixes the state that lives outside rapier's bodies into a digest.
+    pub fn hash_into(&self, h: &mut Fnv1a64) {
+        if let Wheels::Rolling(rolling) = &self.wheels {
+            for omega in rolling.speeds_rad_s() {
+                h.f32(omega);
+            }
         }
     }
 
@@ -246,14 +320,18 @@ impl RobotBody {
     }
 
     /// Puts the robot, at rest, at a planar pose on a surface at `floor_z_m`.
-    pub fn teleport(&self, bodies: &mut RigidBodySet, p: &PlanarPose, floor_z_m: f32) {
+    pub fn teleport(&mut self, bodies: &mut RigidBodySet, p: &PlanarPose, floor_z_m: f32) {
         let pose = planar_to_pose(p, floor_z_m + self.body_height_m);
         if let Some(c) = bodies.get_mut(self.chassis) {
             c.set_position(pose, true);
             c.set_linvel(Vector::ZERO, true);
             c.set_angvel(Vector::ZERO, true);
         }
-        for (w, anchor) in self.wheels.iter().zip(self.wheel_anchor) {
+        let wheels = match &mut self.wheels {
+            Wheels::Jointed(wheels) => wheels,
+            Wheels::Rolling(rolling) => return rolling.stop(),
+        };
+        for (w, anchor) in wheels.iter().zip(self.wheel_anchor) {
             if let Some(b) = bodies.get_mut(*w) {
                 b.set_position(pose * Pose::from_translation(anchor), true);
                 b.set_linvel(Vector::ZERO, true);
