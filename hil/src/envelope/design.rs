@@ -30,7 +30,7 @@
 //! hint; an accepted design builds a valid world and every approach starts
 //! inside the arena.
 
-use emergent_twin::world::config::{DockConfig, PinConfig};
+use emergent_twin::world::config::{DockConfig, PhysicsConfig, PinConfig};
 use emergent_twin::world::scripted::approach_pose;
 use emergent_twin::world::{ConfigError, WorldConfig};
 use serde::Deserialize;
@@ -182,6 +182,9 @@ pub struct DockDesign {
     pub seed: u64,
     /// The dock, in an otherwise default world.
     pub dock: DockConfig,
+    /// The twin's integration settings, `[physics]` (the twin's PhysicsConfig):
+    /// a design is checked at the fidelity the lives run at.
+    pub physics: PhysicsConfig,
     /// The approaches.
     pub grid: Grid,
     /// What counts as a capture.
@@ -197,6 +200,8 @@ struct RawDesign {
     design: RawMeta,
     #[serde(default)]
     dock: DockConfig,
+    #[serde(default)]
+    physics: PhysicsConfig,
     #[serde(default)]
     grid: RawGrid,
     #[serde(default)]
@@ -232,11 +237,12 @@ struct RawSuccess {
 const GRID_HINT: &str = "write an axis as { from = -0.3, to = 0.3, count = 13 }";
 
 /// The world every approach runs in: the default room without its
-/// obstacles (the envelope is the dock's alone), with this dock.
-pub fn world_for(dock: &DockConfig) -> WorldConfig {
+/// obstacles (the envelope is the dock's alone), with this dock and physics.
+pub fn world_for(dock: &DockConfig, physics: &PhysicsConfig) -> WorldConfig {
     let mut world = WorldConfig::default();
     world.arena.obstacles.clear();
     world.dock = dock.clone();
+    world.physics = physics.clone();
     world
 }
 
@@ -461,7 +467,7 @@ impl DockDesign {
         let raw = RawDesign::deserialize(toml::de::Deserializer::from(doc.root.clone()))
             .map_err(|e| {
                 let hint = if e.message().contains("unknown field") {
-                    "a dock design has [design] name and seed, [dock] (the twin's DockConfig), [grid] and [success]; check the spelling against the valid names listed"
+                    "a dock design has [design] name and seed, [dock] (the twin's DockConfig), [physics], [grid] and [success]; check the spelling against the valid names listed"
                 } else {
                     "write the value as the type named (numbers unquoted, names in quotes)"
                 };
@@ -475,7 +481,7 @@ impl DockDesign {
                 .to_owned()
         });
         check_name(&doc, &name)?;
-        let world = world_for(&raw.dock);
+        let world = world_for(&raw.dock, &raw.physics);
         check_world(&doc, &world)?;
         let grid = resolve_grid(&doc, raw.grid)?;
         check_starts(&doc, &world, &grid)?;
@@ -484,6 +490,7 @@ impl DockDesign {
             name,
             seed: raw.design.seed.unwrap_or(1),
             dock: raw.dock,
+            physics: raw.physics,
             grid,
             success,
             origin: origin.to_owned(),
@@ -492,7 +499,7 @@ impl DockDesign {
 
     /// The world this design's approaches run in.
     pub fn world(&self) -> WorldConfig {
-        world_for(&self.dock)
+        world_for(&self.dock, &self.physics)
     }
 }
 

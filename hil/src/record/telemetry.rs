@@ -379,6 +379,9 @@ impl TelemetryWriter {
         let file = File::create(path).map_err(io)?;
         let mut writer = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
+            // Level 1: a third of level 3's cost per tick for a file about
+            // a tenth larger; telemetry is written on every tick of every run.
+            .compression_level(1)
             .chunk_size(Some(CHUNK_BYTES))
             // Multithreaded zstd frames differ from single-threaded ones;
             // compressing on the caller keeps the bytes host-independent.

@@ -6,7 +6,7 @@
 //! measures wheel speeds relative to the chassis, sums contact forces on the
 //! bumper arc, teleports. At the reference fidelity the wheels are bodies on
 //! revolute joints; at the fast one they are colliders of the chassis and
-//! [`rolling`] solves their grip.
+//! [`one_body`] solves their grip.
 //!
 //! What it must not know: the motor's electrical model (it receives torques), the
 //! dock (pin forces arrive as external forces), sensors.
@@ -15,14 +15,14 @@
 //! is positive when the wheel drives the robot forward; user forces are cleared
 //! and re-applied every substep, so nothing leaks from one substep into the next.
 
-mod rolling;
+mod one_body;
 
 use super::detmath as dm;
 use super::noise::Fnv1a64;
 use rapier3d::prelude::*;
 
 use super::config::{Fidelity, PlanarPose, RobotConfig};
-use rolling::{RollingWheels, Support};
+use one_body::OneBody;
 
 /// Collision group of everything fixed: floor, walls, obstacles, dock.
 pub const GROUP_STATIC: Group = Group::GROUP_1;
@@ -67,8 +67,8 @@ pub struct RobotBody {
 enum Wheels {
     /// Left, right wheel bodies on revolute joints.
     Jointed([RigidBodyHandle; 2]),
-    /// Tyres on the chassis, their grip solved analytically.
-    Rolling(RollingWheels),
+    /// Tyres on the chassis; the robot's contacts solved as one body.
+    OneBody(OneBody),
 }
 
 /// Chassis local → world for a planar pose at body height `z_m`.
@@ -128,35 +128,59 @@ impl RobotBody {
                 .can_sleep(false)
                 .ccd_enabled(false),
         );
+        // At the fast fidelity rapier detects the robot's contacts but leaves
+        // them to the one-body solver.
+        let solved = |builder: ColliderBuilder| match fidelity {
+            Fidelity::Reference => builder,
+            Fidelity::Fast => builder.solver_groups(OneBody::unsolved()),
+        };
         let chassis_groups =
             InteractionGroups::new(GROUP_CHASSIS, GROUP_STATIC, InteractionTestMode::And);
         let shell = world.insert_collider(
-            ColliderBuilder::cylinder(half_h, radius)
-                .rotation(upright().to_scaled_axis())
-                .density(0.0)
-                .friction(cfg.shell_friction)
-                .friction_combine_rule(CoefficientCombineRule::Min)
-                .restitution(0.0)
-                .collision_groups(chassis_groups),
+            solved(
+                ColliderBuilder::cylinder(half_h, radius)
+                    .rotation(upright().to_scaled_axis())
+                    .density(0.0)
+                    .friction(cfg.shell_friction)
+                    .friction_combine_rule(CoefficientCombineRule::Min)
+                    .restitution(0.0)
+                    .collision_groups(chassis_groups),
+            ),
             Some(chassis),
         );
         // The caster ball hangs from the chassis floor and just touches the ground.
-        let caster = Vector::new(cfg.caster_offset_x_m, 0.0, cfg.caster_radius_m - body_z);
+        let caster_groups =
+            InteractionGroups::new(GROUP_CHASSIS, GROUP_FLOOR, InteractionTestMode::And);
+        let caster = world.insert_collider(
+            solved(
+                ColliderBuilder::ball(cfg.caster_radius_m)
+                    .translation(Vector::new(
+                        cfg.caster_offset_x_m,
+                        0.0,
+                        cfg.caster_radius_m - body_z,
+                    ))
+                    .density(0.0)
+                    .friction(cfg.caster_friction)
+                    .friction_combine_rule(CoefficientCombineRule::Min)
+                    .collision_groups(caster_groups),
+            ),
+            Some(chassis),
+        );
+        // A ball tyre: a single, smooth contact point on floor and ramp, which a
+        // cylinder's rim would turn into edge chatter.
+        let wheel_groups =
+            InteractionGroups::new(GROUP_WHEEL, GROUP_FLOOR, InteractionTestMode::And);
+        let tyre = || {
+            solved(
+                ColliderBuilder::ball(cfg.wheel_radius_m)
+                    .density(0.0)
+                    .friction(cfg.wheel_friction)
+                    .friction_combine_rule(CoefficientCombineRule::Max)
+                    .collision_groups(wheel_groups),
+            )
+        };
         let wheels = match fidelity {
             Fidelity::Reference => {
-                let caster_groups =
-                    InteractionGroups::new(GROUP_CHASSIS, GROUP_FLOOR, InteractionTestMode::And);
-                world.insert_collider(
-                    ColliderBuilder::ball(cfg.caster_radius_m)
-                        .translation(caster)
-                        .density(0.0)
-                        .friction(cfg.caster_friction)
-                        .friction_combine_rule(CoefficientCombineRule::Min)
-                        .collision_groups(caster_groups),
-                    Some(chassis),
-                );
-                let wheel_groups =
-                    InteractionGroups::new(GROUP_WHEEL, GROUP_FLOOR, InteractionTestMode::And);
                 let mut wheels = [chassis; 2];
                 for (slot, anchor) in wheels.iter_mut().zip(wheel_anchor) {
                     let wheel_pose = pose * Pose::from_translation(anchor);
@@ -166,16 +190,7 @@ impl RobotBody {
                             .can_sleep(false)
                             .additional_mass_properties(wheel_props(Vector::ZERO)),
                     );
-                    // A ball tyre: a single, smooth contact point on floor and ramp, which a
-                    // cylinder's rim would turn into edge chatter.
-                    world.insert_collider(
-                        ColliderBuilder::ball(cfg.wheel_radius_m)
-                            .density(0.0)
-                            .friction(cfg.wheel_friction)
-                            .friction_combine_rule(CoefficientCombineRule::Max)
-                            .collision_groups(wheel_groups),
-                        Some(wheel),
-                    );
+                    world.insert_collider(tyre(), Some(wheel));
                     // The gearbox's dry friction at the wheel, as a joint motor driving to
                     // zero relative speed with a bounded torque: Coulomb friction that also
                     // holds a parked robot against the dock's pin springs.
@@ -192,20 +207,12 @@ impl RobotBody {
                 Wheels::Jointed(wheels)
             }
             Fidelity::Fast => {
-                let tyre = |anchor| Support {
-                    anchor,
-                    radius_m: cfg.wheel_radius_m,
-                    friction: cfg.wheel_friction,
-                    grips: true,
-                };
-                let caster = Support {
-                    anchor: caster,
-                    radius_m: cfg.caster_radius_m,
-                    friction: cfg.caster_friction,
-                    grips: false,
-                };
-                Wheels::Rolling(RollingWheels::new(
-                    [tyre(wheel_anchor[0]), tyre(wheel_anchor[1]), caster],
+                let tyres = wheel_anchor
+                    .map(|anchor| world.insert_collider(tyre().translation(anchor), Some(chassis)));
+                Wheels::OneBody(OneBody::new(
+                    tyres,
+                    [caster, shell],
+                    cfg.wheel_radius_m,
                     wheel_i,
                     cfg.gearbox_friction_nm,
                 ))
@@ -246,7 +253,7 @@ impl RobotBody {
     pub fn wheel_speeds_rad_s(&self, bodies: &RigidBodySet) -> [f32; 2] {
         let wheels = match &self.wheels {
             Wheels::Jointed(wheels) => wheels,
-            Wheels::Rolling(rolling) => return rolling.speeds_rad_s(),
+            Wheels::OneBody(one_body) => return one_body.speeds_rad_s(),
         };
         let Some(c) = bodies.get(self.chassis) else {
             return [0.0; 2];
@@ -260,7 +267,7 @@ impl RobotBody {
     pub fn clear_forces(&self, bodies: &mut RigidBodySet) {
         let wheels = match &self.wheels {
             Wheels::Jointed(wheels) => wheels.as_slice(),
-            Wheels::Rolling(_) => &[],
+            Wheels::OneBody(_) => &[],
         };
         for h in core::iter::once(&self.chassis).chain(wheels) {
             if let Some(b) = bodies.get_mut(*h) {
@@ -283,8 +290,8 @@ impl RobotBody {
     ) {
         let wheels = match &mut self.wheels {
             Wheels::Jointed(wheels) => wheels,
-            Wheels::Rolling(rolling) => {
-                return rolling.drive(world, self.chassis, torque_nm, damping, dt_s);
+            Wheels::OneBody(one_body) => {
+                return one_body.drive(world, self.chassis, torque_nm, damping, dt_s);
             }
         };
         let bodies = &mut world.bodies;
@@ -303,10 +310,17 @@ impl RobotBody {
         }
     }
 
+    /// Updates what the wheels read from the step rapier has just taken.
+    pub fn after_step(&mut self, world: &PhysicsWorld) {
+        if let Wheels::OneBody(one_body) = &mut self.wheels {
+            one_body.after_step(world, self.chassis);
+        }
+    }
+
     /// Mixes the state that lives outside rapier's bodies into a digest.
     pub fn hash_into(&self, h: &mut Fnv1a64) {
-        if let Wheels::Rolling(rolling) = &self.wheels {
-            for omega in rolling.speeds_rad_s() {
+        if let Wheels::OneBody(one_body) = &self.wheels {
+            for omega in one_body.speeds_rad_s() {
                 h.f32(omega);
             }
         }
@@ -329,7 +343,7 @@ impl RobotBody {
         }
         let wheels = match &mut self.wheels {
             Wheels::Jointed(wheels) => wheels,
-            Wheels::Rolling(rolling) => return rolling.stop(),
+            Wheels::OneBody(one_body) => return one_body.stop(),
         };
         for (w, anchor) in wheels.iter().zip(self.wheel_anchor) {
             if let Some(b) = bodies.get_mut(*w) {
@@ -366,6 +380,14 @@ impl RobotBody {
         let chassis_pose = self.pose(&world.bodies);
         let fwd = chassis_pose.rotation * Vector::X;
         let mut impulse = 0.0;
+        if let Wheels::OneBody(one_body) = &self.wheels {
+            for (j, p) in one_body.shell_impulses() {
+                if self.on_bumper_arc(&chassis_pose, p) {
+                    impulse += j.dot(fwd).abs();
+                }
+            }
+            return impulse / dt_s;
+        }
         for pair in world.contact_pairs_with(self.shell) {
             let shell_is_first = pair.collider1 == self.shell;
             for m in pair.solver_manifolds() {
