@@ -28,7 +28,10 @@ use rapier3d::prelude::*;
 /// a robot wedged in a funnel more often than the reference does. 30 is
 /// where the capture envelopes of both shipped docks meet the reference's
 /// best (README, "Fidelity").
-const SWEEPS: usize = 30;
+const SWEEPS: usize = 10;
+/// Total impulse change in one sweep below which the rows have settled, N·s
+/// (a micronewton over a substep).
+const SETTLED_N_S: f32 = 1.0e-8;
 
 /// One row: a direction at a point and the impulse it holds.
 #[derive(Debug, Clone, Copy, Default)]
@@ -57,23 +60,34 @@ impl Row {
     }
 
     /// Moves the impulse toward the target within `lo..=hi`; updates the velocity.
-    fn settle(&mut self, lo: f32, hi: f32, v: &mut Vector, w: &mut Vector, inv_mass: f32) {
-        self.settle_soft(1.0, lo, hi, v, w, inv_mass);
+    fn settle(&mut self, lo: f32, hi: f32, v: &mut Vector, w: &mut Vector, inv_mass: f32) -> f32 {
+        self.settle_soft(1.0, lo, hi, v, w, inv_mass)
     }
 
     /// As [`Self::settle`], keeping only `keep` of the impulse each sweep: a
     /// compliant row that gives way slowly under a steady load.
-    fn settle_soft(&mut self, keep: f32, lo: f32, hi: f32, v: &mut Vector, w: &mut Vector, inv_mass: f32) {
+    fn settle_soft(
+        &mut self,
+        keep: f32,
+        lo: f32,
+        hi: f32,
+        v: &mut Vector,
+        w: &mut Vector,
+        inv_mass: f32,
+    ) -> f32 {
         let speed = self.dir.dot(*v + w.cross(self.arm));
-        let next = (keep * (self.impulse + (self.target - speed) * self.inv_k)).clamp(lo, hi.max(lo));
-        self.push(next - self.impulse, v, w, inv_mass);
+        let next =
+            (keep * (self.impulse + (self.target - speed) * self.inv_k)).clamp(lo, hi.max(lo));
+        self.push(next - self.impulse, v, w, inv_mass)
     }
 
-    /// Adds `delta` to the impulse and its effect to the velocity.
-    fn push(&mut self, delta: f32, v: &mut Vector, w: &mut Vector, inv_mass: f32) {
+    /// Adds `delta` to the impulse and its effect to the velocity; returns
+    /// how far the impulse moved.
+    fn push(&mut self, delta: f32, v: &mut Vector, w: &mut Vector, inv_mass: f32) -> f32 {
         self.impulse += delta;
         *v += self.dir * (delta * inv_mass);
         *w += self.turn * delta;
+        delta.abs()
     }
 }
 
@@ -288,8 +302,9 @@ impl OneBody {
                 }
                 n
             });
+            let mut moved = 0.0;
             for c in &mut self.contacts {
-                c.normal.settle(0.0, f32::INFINITY, &mut v, &mut w, inv_mass);
+                moved += c.normal.settle(0.0, f32::INFINITY, &mut v, &mut w, inv_mass);
                 let slip = c.friction * c.normal.impulse;
                 let grip = |j: f32| j.clamp(-slip, slip);
                 // A tyre's rolling row: the motor's push with the gearbox's
@@ -305,24 +320,30 @@ impl OneBody {
                     }
                     None => (-slip, slip),
                 };
-                c.along.settle(lo, hi, &mut v, &mut w, inv_mass);
+                moved += c.along.settle(lo, hi, &mut v, &mut w, inv_mass);
                 // A tyre under drive creeps sideways (its grip is busy
                 // transmitting torque); a parked one holds.
                 let keep = match c.wheel {
                     Some(i) if motor[i].abs() > hold => creep,
                     _ => 1.0,
                 };
-                c.across.settle_soft(keep, -slip, slip, &mut v, &mut w, inv_mass);
+                moved += c.across.settle_soft(keep, -slip, slip, &mut v, &mut w, inv_mass);
                 // Coulomb's cone, not a box: the tyre's grip is one budget for
                 // both directions.
-                let total = c.along.impulse.hypot(c.across.impulse);
+                let total = (c.along.impulse * c.along.impulse
+                    + c.across.impulse * c.across.impulse)
+                    .sqrt();
                 if total > slip {
                     let scale = slip / total;
                     for row in [&mut c.along, &mut c.across] {
                         let next = row.impulse * scale;
-                        row.push(next - row.impulse, &mut v, &mut w, inv_mass);
+                        moved += row.push(next - row.impulse, &mut v, &mut w, inv_mass);
                     }
                 }
+            }
+            // Settled: further sweeps would change nothing.
+            if moved < SETTLED_N_S {
+                break;
             }
         }
 
