@@ -256,3 +256,58 @@ fn a_comparison_of_two_designs_of_one_name_is_refused() {
         exit::BAD_INPUT
     );
 }
+
+#[test]
+fn the_fast_fidelity_captures_where_the_reference_does() {
+    // The fast model is for long lives, the reference for dock design: on the
+    // same dock and grid they must agree cell by cell (README, "Fidelity", has
+    // both shipped docks' full grids).
+    for name in ["default.toml", "narrow-mouth.toml"] {
+        let mut reference = shipped(name);
+        reference.grid.offset_m = Axis {
+            from: -0.3,
+            to: 0.3,
+            count: 7,
+        };
+        reference.grid.yaw_deg = Axis {
+            from: -60.0,
+            to: 60.0,
+            count: 7,
+        };
+        let mut fast = reference.clone();
+        fast.physics.fidelity = emergent_twin::world::config::Fidelity::Fast;
+        fast.name = format!("{}-fast", reference.name);
+        let measured = measure(&[&reference, &fast], 2);
+        let (r, f) = (&measured[0], &measured[1]);
+        let same = r
+            .results
+            .iter()
+            .zip(&f.results)
+            .filter(|(a, b)| a.outcome == b.outcome)
+            .count();
+        let share = same as f64 / r.results.len() as f64;
+        // On 49 cells a speed, one cell is two points: the full grid's ±3
+        // points is at most three cells here.
+        for (i, speed) in reference.grid.speeds_m_s.iter().enumerate() {
+            let (fast_n, cells) = f.captured(Some(i));
+            let (reference_n, _) = r.captured(Some(i));
+            eprintln!(
+                "{name} at {speed} m/s: captured {fast_n} fast, {reference_n} reference, of {cells}"
+            );
+            assert!(
+                fast_n.abs_diff(reference_n) <= 3,
+                "{name} at {speed} m/s: fast captures {fast_n}, the reference {reference_n}, of {cells}"
+            );
+        }
+        eprintln!(
+            "{name}: {same} of {} cells give the same outcome",
+            r.results.len()
+        );
+        assert!(
+            share >= 0.9,
+            "{name}: only {same} of {} cells agree:\n{}",
+            r.results.len(),
+            envelope::output::runs_csv(&measured)
+        );
+    }
+}

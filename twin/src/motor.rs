@@ -213,8 +213,8 @@ impl Motor {
     /// that integrates a light wheel needs it to stay stable.
     pub fn wheel_damping_nm_s_per_rad(&self) -> f64 {
         let c = &self.config;
-        let shaft = c.k_t_nm_per_a * c.k_t_nm_per_a / c.circuit_resistance_ohm()
-            + c.viscous_nm_s_per_rad;
+        let shaft =
+            c.k_t_nm_per_a * c.k_t_nm_per_a / c.circuit_resistance_ohm() + c.viscous_nm_s_per_rad;
         shaft * c.gear_ratio * c.gear_ratio * c.gearbox_efficiency
     }
 

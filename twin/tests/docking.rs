@@ -4,8 +4,19 @@ mod common;
 
 use common::{SUBSTEPS_PER_TICK, approach_pose, drive, drive_straight, world};
 use emergent_station::StationState;
+use emergent_twin::world::config::Fidelity;
 use emergent_twin::world::dock_outline::docked_pose;
 use emergent_twin::world::{PlanarPose, WorldConfig};
+
+/// The default world at each fidelity: the fast model must keep the dock's
+/// mechanics (README, "Fidelity").
+fn configs() -> [WorldConfig; 2] {
+    [Fidelity::Reference, Fidelity::Fast].map(|fidelity| {
+        let mut cfg = WorldConfig::default();
+        cfg.physics.fidelity = fidelity;
+        cfg
+    })
+}
 
 /// Pose of a robot facing straight into the dock with its centre at `x_m` along
 /// the dock axis (0 = fully docked), `y_m` across it.
@@ -28,9 +39,12 @@ fn a_robot_driven_into_the_mouth_off_axis_and_off_centre_ends_on_both_pins() {
     let mut failures = Vec::new();
     // Offsets reach the mouth's half-width less the chassis radius: the whole
     // body enters the mouth.
-    for offset_m in [-0.15f32, -0.08, 0.0, 0.08, 0.15] {
-        for angle_deg in [-20.0f32, -10.0, 0.0, 10.0, 20.0] {
-            let cfg = WorldConfig::default();
+    let starts = [-0.15f32, -0.08, 0.0, 0.08, 0.15]
+        .into_iter()
+        .flat_map(|o| [-20.0f32, -10.0, 0.0, 10.0, 20.0].map(|a| (o, a)));
+    for (offset_m, angle_deg) in starts {
+        for cfg in configs() {
+            let fidelity = cfg.physics.fidelity;
             let start = approach_pose(&cfg, offset_m, angle_deg, 0.3);
             let mut w = world(cfg, 7);
             if let Err(e) = w.teleport_robot(start) {
@@ -41,7 +55,7 @@ fn a_robot_driven_into_the_mouth_off_axis_and_off_centre_ends_on_both_pins() {
             let ok = t.circuit_closed && t.pins.iter().all(|p| p.electrical);
             if !ok {
                 failures.push(format!(
-                    "offset {offset_m} m, angle {angle_deg}°: at {:?} yaw {:.1}°, pins {:?}",
+                    "{fidelity:?}: offset {offset_m} m, angle {angle_deg}°: at {:?} yaw {:.1}°, pins {:?}",
                     t.dock_frame_position_m, t.dock_relative_yaw_deg, t.pins
                 ));
             }
@@ -59,25 +73,26 @@ fn a_docked_robot_stays_on_the_pins_when_its_motors_stop() {
     // Law: static equilibrium: the pins' and soft stop's spring forces are below
     // what the gearbox's dry friction holds at the wheels, so a parked robot does
     // not roll back off the contacts.
-    let cfg = WorldConfig::default();
-    let start = approach_pose(&cfg, 0.05, 10.0, 0.3);
-    let mut w = world(cfg, 3);
-    if let Err(e) = w.teleport_robot(start) {
-        panic!("{e}");
+    for cfg in configs() {
+        let start = approach_pose(&cfg, 0.05, 10.0, 0.3);
+        let mut w = world(cfg, 3);
+        if let Err(e) = w.teleport_robot(start) {
+            panic!("{e}");
+        }
+        drive_straight(&mut w, 0.2, 6.0, 1.0);
+        drive(&mut w, 0.0, 0.0);
+        let _ = w.step(240 * 3);
+        let t = w.ground_truth();
+        assert!(t.circuit_closed, "lost contact at rest: {:?}", t.pins);
+        // It climbed the ramp: its body stands on the raised pocket floor.
+        let cfg = WorldConfig::default();
+        let level = cfg.robot.ground_clearance_m + 0.5 * cfg.robot.chassis_height_m;
+        assert!(
+            t.height_m > level + 0.8 * cfg.dock.ramp_height_m,
+            "height {} vs level {level}",
+            t.height_m
+        );
     }
-    drive_straight(&mut w, 0.2, 6.0, 1.0);
-    drive(&mut w, 0.0, 0.0);
-    let _ = w.step(240 * 3);
-    let t = w.ground_truth();
-    assert!(t.circuit_closed, "lost contact at rest: {:?}", t.pins);
-    // It climbed the ramp: its body stands on the raised pocket floor.
-    let cfg = WorldConfig::default();
-    let level = cfg.robot.ground_clearance_m + 0.5 * cfg.robot.chassis_height_m;
-    assert!(
-        t.height_m > level + 0.8 * cfg.dock.ramp_height_m,
-        "height {} vs level {level}",
-        t.height_m
-    );
 }
 
 #[test]
@@ -93,11 +108,15 @@ fn a_seated_robot_with_its_motors_off_stays_on_the_pins_for_ten_minutes_and_char
     let pins = WorldConfig::default().dock.pins;
     let band_n = pins.preload_n + pins.stiffness_n_per_m * pins.min_contact_compression_m
         ..=pins.preload_n + pins.stiffness_n_per_m * pins.travel_m;
-    for (hz, how) in [(240.0f32, "by hand"), (120.0, "by hand"), (240.0, "driven")] {
-        let mut cfg = WorldConfig::default();
+    let runs = configs().into_iter().flat_map(|cfg| {
+        [(240.0f32, "by hand"), (120.0, "by hand"), (240.0, "driven")]
+            .map(|(hz, how)| (cfg.clone(), hz, how))
+    });
+    for (mut cfg, hz, how) in runs {
         cfg.physics.physics_hz = hz;
+        let how = format!("{how} ({:?})", cfg.physics.fidelity);
         let mut w = world(cfg.clone(), 11);
-        if how == "by hand" {
+        if how.starts_with("by hand") {
             if let Err(e) = w.teleport_robot(on_axis(&cfg, 0.0, 0.0)) {
                 panic!("{e}");
             }
@@ -148,40 +167,41 @@ fn a_docked_robot_that_reverses_both_motors_leaves_the_dock() {
     // seat, the net force outward only grows as the robot backs off: a modest
     // reverse duty breaks contact within seconds and carries the body out of
     // the mouth, with nothing left pulling it back.
-    let cfg = WorldConfig::default();
-    let mut w = world(cfg.clone(), 12);
-    if let Err(e) = w.teleport_robot(approach_pose(&cfg, 0.0, 0.0, 0.2)) {
-        panic!("{e}");
-    }
-    let t = drive_straight(&mut w, 0.2, 5.0, 1.0);
-    assert!(t.circuit_closed, "did not dock: {:?}", t.pins);
-    drive(&mut w, 0.0, 0.0);
-    let _ = w.step(240);
-    assert!(w.ground_truth().circuit_closed, "lost contact at rest");
-    drive(&mut w, -0.4, -0.4);
-    let mut broke_s = None;
-    for i in 0..240 * 10 {
-        let _ = w.step(1);
-        if broke_s.is_none() && !w.ground_truth().circuit_closed {
-            broke_s = Some((i + 1) as f32 / 240.0);
+    for cfg in configs() {
+        let mut w = world(cfg.clone(), 12);
+        if let Err(e) = w.teleport_robot(approach_pose(&cfg, 0.0, 0.0, 0.2)) {
+            panic!("{e}");
         }
+        let t = drive_straight(&mut w, 0.2, 5.0, 1.0);
+        assert!(t.circuit_closed, "did not dock: {:?}", t.pins);
+        drive(&mut w, 0.0, 0.0);
+        let _ = w.step(240);
+        assert!(w.ground_truth().circuit_closed, "lost contact at rest");
+        drive(&mut w, -0.4, -0.4);
+        let mut broke_s = None;
+        for i in 0..240 * 10 {
+            let _ = w.step(1);
+            if broke_s.is_none() && !w.ground_truth().circuit_closed {
+                broke_s = Some((i + 1) as f32 / 240.0);
+            }
+        }
+        let Some(broke_s) = broke_s else {
+            panic!("still on the pins after 10 s of reverse");
+        };
+        assert!(broke_s < 3.0, "contact broke only after {broke_s:.2} s");
+        let mouth_x_m = cfg.dock_outline().mouth_x_m;
+        let t = w.ground_truth();
+        assert!(
+            t.dock_frame_position_m[0] > mouth_x_m + cfg.robot.chassis_radius_m,
+            "ended at {:?}, mouth at {mouth_x_m:.3} m",
+            t.dock_frame_position_m
+        );
+        assert!(!t.circuit_closed && t.pins.iter().all(|p| !p.touching));
+        eprintln!(
+            "reverse at 40 % duty: contact broke after {broke_s:.2} s; after 10 s the centre is {:.2} m out (mouth at {mouth_x_m:.2} m)",
+            t.dock_frame_position_m[0]
+        );
     }
-    let Some(broke_s) = broke_s else {
-        panic!("still on the pins after 10 s of reverse");
-    };
-    assert!(broke_s < 3.0, "contact broke only after {broke_s:.2} s");
-    let mouth_x_m = cfg.dock_outline().mouth_x_m;
-    let t = w.ground_truth();
-    assert!(
-        t.dock_frame_position_m[0] > mouth_x_m + cfg.robot.chassis_radius_m,
-        "ended at {:?}, mouth at {mouth_x_m:.3} m",
-        t.dock_frame_position_m
-    );
-    assert!(!t.circuit_closed && t.pins.iter().all(|p| !p.touching));
-    eprintln!(
-        "reverse at 40 % duty: contact broke after {broke_s:.2} s; after 10 s the centre is {:.2} m out (mouth at {mouth_x_m:.2} m)",
-        t.dock_frame_position_m[0]
-    );
 }
 
 #[test]
@@ -189,27 +209,28 @@ fn a_gentle_push_centres_an_off_centre_robot_in_the_pocket() {
     // Law: in a V-back the two wall normals pass through a round chassis' centre;
     // their lateral components cancel only on the bisector, so a forward push
     // slides the body onto the dock axis.
-    let cfg = WorldConfig::default();
-    for (y_m, yaw_deg) in [(0.012f32, 0.0f32), (-0.012, 8.0), (0.008, -8.0)] {
-        let mut w = world(cfg.clone(), 4);
-        let mut pose = on_axis(&cfg, 0.05, y_m);
-        pose.yaw_deg += yaw_deg;
-        if let Err(e) = w.teleport_robot(pose) {
-            panic!("{e}");
+    for cfg in configs() {
+        for (y_m, yaw_deg) in [(0.012f32, 0.0f32), (-0.012, 8.0), (0.008, -8.0)] {
+            let mut w = world(cfg.clone(), 4);
+            let mut pose = on_axis(&cfg, 0.05, y_m);
+            pose.yaw_deg += yaw_deg;
+            if let Err(e) = w.teleport_robot(pose) {
+                panic!("{e}");
+            }
+            drive(&mut w, 0.5, 0.5);
+            let _ = w.step(240 * 3);
+            let t = w.ground_truth();
+            assert!(
+                t.dock_frame_position_m[1].abs() < 0.002,
+                "not centred from y={y_m}: {:?}",
+                t.dock_frame_position_m
+            );
+            assert!(
+                t.circuit_closed,
+                "no contact from y={y_m}, yaw {yaw_deg}: {:?}",
+                t.pins
+            );
         }
-        drive(&mut w, 0.5, 0.5);
-        let _ = w.step(240 * 3);
-        let t = w.ground_truth();
-        assert!(
-            t.dock_frame_position_m[1].abs() < 0.002,
-            "not centred from y={y_m}: {:?}",
-            t.dock_frame_position_m
-        );
-        assert!(
-            t.circuit_closed,
-            "no contact from y={y_m}, yaw {yaw_deg}: {:?}",
-            t.pins
-        );
     }
 }
 

@@ -136,8 +136,7 @@ impl PowerTrain {
     /// is off, since a coasting bridge leaves the winding open.
     pub fn motor_damping(&self) -> [f32; 2] {
         if self.rail_on() {
-            self.motors
-                .map(|m| m.wheel_damping_nm_s_per_rad() as f32)
+            self.motors.map(|m| m.wheel_damping_nm_s_per_rad() as f32)
         } else {
             [0.0; 2]
         }

@@ -108,7 +108,11 @@ impl RobotBody {
         ];
         let wheel_i = 0.5 * cfg.wheel_mass_kg * cfg.wheel_radius_m * cfg.wheel_radius_m;
         let wheel_props = |at: Vector| {
-            MassProperties::new(at, cfg.wheel_mass_kg, Vector::new(wheel_i, wheel_i, wheel_i))
+            MassProperties::new(
+                at,
+                cfg.wheel_mass_kg,
+                Vector::new(wheel_i, wheel_i, wheel_i),
+            )
         };
         let mut mass_props = MassProperties::new(
             Vector::new(cfg.com_offset_x_m, 0.0, -0.3 * half_h),

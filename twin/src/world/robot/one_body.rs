@@ -304,7 +304,9 @@ impl OneBody {
             });
             let mut moved = 0.0;
             for c in &mut self.contacts {
-                moved += c.normal.settle(0.0, f32::INFINITY, &mut v, &mut w, inv_mass);
+                moved += c
+                    .normal
+                    .settle(0.0, f32::INFINITY, &mut v, &mut w, inv_mass);
                 let slip = c.friction * c.normal.impulse;
                 let grip = |j: f32| j.clamp(-slip, slip);
                 // A tyre's rolling row: the motor's push with the gearbox's
@@ -316,7 +318,10 @@ impl OneBody {
                         } else {
                             c.normal.impulse / load[i]
                         };
-                        (grip((motor[i] - hold) * share), grip((motor[i] + hold) * share))
+                        (
+                            grip((motor[i] - hold) * share),
+                            grip((motor[i] + hold) * share),
+                        )
                     }
                     None => (-slip, slip),
                 };
@@ -327,7 +332,9 @@ impl OneBody {
                     Some(i) if motor[i].abs() > hold => creep,
                     _ => 1.0,
                 };
-                moved += c.across.settle_soft(keep, -slip, slip, &mut v, &mut w, inv_mass);
+                moved += c
+                    .across
+                    .settle_soft(keep, -slip, slip, &mut v, &mut w, inv_mass);
                 // Coulomb's cone, not a box: the tyre's grip is one budget for
                 // both directions.
                 let total = (c.along.impulse * c.along.impulse
@@ -397,7 +404,11 @@ impl OneBody {
         let pose = *body.position();
         let fwd = pose.rotation * Vector::X;
         for (i, tyre) in self.tyres.iter().enumerate() {
-            let Some(rel) = world.colliders.get(*tyre).and_then(|c| c.position_wrt_parent()) else {
+            let Some(rel) = world
+                .colliders
+                .get(*tyre)
+                .and_then(|c| c.position_wrt_parent())
+            else {
                 continue;
             };
             let centre = pose * rel.translation;
