@@ -3,9 +3,12 @@
 //! frame), the frame alone, and a period spent charging on the dock.
 //!
 //! Prints the real-time factor of a control period (virtual seconds per wall
-//! second on one core): the twin alone must stay at or above 150×.
+//! second on one core) at both fidelities, and the fast model's speed-up
+//! over the reference measured in the same run, alternating the two so a
+//! shared machine's load falls on both alike.
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use emergent_twin::world::config::Fidelity;
 use emergent_twin::world::{ActuatorCommand, World, WorldConfig};
 use std::hint::black_box;
 use std::time::Instant;
@@ -13,7 +16,13 @@ use std::time::Instant;
 const SUBSTEPS_PER_PERIOD: u32 = 8;
 
 fn world() -> World {
-    match World::new(WorldConfig::default(), 1) {
+    world_at(Fidelity::Reference)
+}
+
+fn world_at(fidelity: Fidelity) -> World {
+    let mut cfg = WorldConfig::default();
+    cfg.physics.fidelity = fidelity;
+    match World::new(cfg, 1) {
         Ok(w) => w,
         Err(e) => panic!("{e}"),
     }
@@ -33,10 +42,10 @@ fn wander(w: &mut World, tick: u32) {
 }
 
 /// A world with the robot pushed onto the dock's pins and charging.
-fn docked() -> World {
+fn docked(fidelity: Fidelity) -> World {
     let cfg = WorldConfig::default();
     let d = cfg.dock.pose;
-    let mut w = world();
+    let mut w = world_at(fidelity);
     let yaw = d.yaw_deg.to_radians();
     let start = emergent_twin::world::PlanarPose::new(
         d.x_m + 0.5 * yaw.cos(),
@@ -62,28 +71,46 @@ fn docked() -> World {
     w
 }
 
-fn real_time_factor(mut w: World, label: &str, wander_on: bool) {
-    let periods = 3000u32;
+/// Wall seconds for `periods` control periods.
+fn run_periods(w: &mut World, periods: u32, wander_on: bool, first: u32) -> f64 {
     let start = Instant::now();
-    for tick in 0..periods {
+    for tick in first..first + periods {
         if wander_on {
-            wander(&mut w, tick);
+            wander(w, tick);
         }
         let _ = w.step(SUBSTEPS_PER_PERIOD);
         black_box(w.sense());
     }
-    let wall_s = start.elapsed().as_secs_f64();
-    let sim_s = f64::from(periods) / 30.0;
+    start.elapsed().as_secs_f64()
+}
+
+/// Both fidelities over the same drive, in alternating slices of 300 periods.
+fn real_time_factors(label: &str, make: impl Fn(Fidelity) -> World, wander_on: bool) {
+    let (mut reference, mut fast) = (make(Fidelity::Reference), make(Fidelity::Fast));
+    let (slices, per_slice) = (10u32, 300u32);
+    let (mut ref_s, mut fast_s) = (0.0, 0.0);
+    for i in 0..slices {
+        ref_s += run_periods(&mut reference, per_slice, wander_on, i * per_slice);
+        fast_s += run_periods(&mut fast, per_slice, wander_on, i * per_slice);
+    }
+    let periods = f64::from(slices * per_slice);
+    let sim_s = periods / 30.0;
+    for (name, wall_s) in [("reference", ref_s), ("fast", fast_s)] {
+        println!(
+            "twin {label}, {name}: {:.1} µs per 1/30 s control period (8 substeps + sensor frame), real-time factor {:.0}×",
+            wall_s / periods * 1.0e6,
+            sim_s / wall_s
+        );
+    }
     println!(
-        "twin {label}: {:.1} µs per 1/30 s control period (8 substeps + sensor frame), real-time factor {:.0}×",
-        wall_s / f64::from(periods) * 1.0e6,
-        sim_s / wall_s
+        "twin {label}: fast over reference {:.2}× (same run)",
+        ref_s / fast_s
     );
 }
 
 fn bench(c: &mut Criterion) {
-    real_time_factor(world(), "wandering", true);
-    real_time_factor(docked(), "docked and charging", false);
+    real_time_factors("wandering", world_at, true);
+    real_time_factors("docked and charging", docked, false);
 
     let mut w = world();
     let mut tick = 0u32;
@@ -97,16 +124,21 @@ fn bench(c: &mut Criterion) {
         })
     });
 
-    let mut w = world();
-    let mut tick = 0u32;
-    c.bench_function("twin/control_period_30hz", |b| {
-        b.iter(|| {
-            tick = tick.wrapping_add(1);
-            wander(&mut w, tick);
-            let _ = w.step(SUBSTEPS_PER_PERIOD);
-            black_box(w.sense().values.len())
-        })
-    });
+    for (name, fidelity) in [
+        ("twin/control_period_30hz", Fidelity::Reference),
+        ("twin/control_period_30hz_fast", Fidelity::Fast),
+    ] {
+        let mut w = world_at(fidelity);
+        let mut tick = 0u32;
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                tick = tick.wrapping_add(1);
+                wander(&mut w, tick);
+                let _ = w.step(SUBSTEPS_PER_PERIOD);
+                black_box(w.sense().values.len())
+            })
+        });
+    }
 
     let mut w = world();
     let _ = w.step(SUBSTEPS_PER_PERIOD);
@@ -114,7 +146,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| black_box(w.sense().values.len()))
     });
 
-    let mut w = docked();
+    let mut w = docked(Fidelity::Reference);
     c.bench_function("twin/control_period_docked", |b| {
         b.iter(|| {
             let _ = w.step(SUBSTEPS_PER_PERIOD);

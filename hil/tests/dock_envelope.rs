@@ -19,19 +19,30 @@ fn shipped(name: &str) -> DockDesign {
     }
 }
 
-/// A grid small enough for the dev profile: 5 offsets across both mouths'
-/// edges × 3 headings at one speed.
-fn small_grid(mut d: DockDesign) -> DockDesign {
+/// `d` on a coarser grid: `offsets` across ±`offset_m`, `headings` across
+/// ±`yaw_deg`.
+fn coarse(
+    mut d: DockDesign,
+    (offset_m, offsets): (f32, u32),
+    (yaw_deg, headings): (f32, u32),
+) -> DockDesign {
     d.grid.offset_m = Axis {
-        from: -0.2,
-        to: 0.2,
-        count: 5,
+        from: -offset_m,
+        to: offset_m,
+        count: offsets,
     };
     d.grid.yaw_deg = Axis {
-        from: -30.0,
-        to: 30.0,
-        count: 3,
+        from: -yaw_deg,
+        to: yaw_deg,
+        count: headings,
     };
+    d
+}
+
+/// A grid small enough for the dev profile: 5 offsets across both mouths'
+/// edges × 3 headings at one speed.
+fn small_grid(d: DockDesign) -> DockDesign {
+    let mut d = coarse(d, (0.2, 5), (30.0, 3));
     d.grid.speeds_m_s = vec![0.2];
     d
 }
@@ -263,17 +274,7 @@ fn the_fast_fidelity_captures_where_the_reference_does() {
     // same dock and grid they must agree cell by cell (README, "Fidelity", has
     // both shipped docks' full grids).
     for name in ["default.toml", "narrow-mouth.toml"] {
-        let mut reference = shipped(name);
-        reference.grid.offset_m = Axis {
-            from: -0.3,
-            to: 0.3,
-            count: 7,
-        };
-        reference.grid.yaw_deg = Axis {
-            from: -60.0,
-            to: 60.0,
-            count: 7,
-        };
+        let reference = coarse(shipped(name), (0.3, 7), (60.0, 7));
         let mut fast = reference.clone();
         fast.physics.fidelity = emergent_twin::world::config::Fidelity::Fast;
         fast.name = format!("{}-fast", reference.name);

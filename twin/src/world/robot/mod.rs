@@ -5,8 +5,9 @@
 //! drives the wheels (with the equal and opposite reaction on the chassis),
 //! measures wheel speeds relative to the chassis, sums contact forces on the
 //! bumper arc, teleports. At the reference fidelity the wheels are bodies on
-//! revolute joints; at the fast one they are colliders of the chassis and
-//! [`one_body`] solves their grip.
+//! revolute joints and rapier solves every contact; at the fast one the
+//! wheels are colliders of the chassis and the `one_body` module solves all
+//! of the robot's contacts.
 //!
 //! What it must not know: the motor's electrical model (it receives torques), the
 //! dock (pin forces arrive as external forces), sensors.
@@ -122,7 +123,7 @@ impl RobotBody {
         if fidelity == Fidelity::Fast {
             // The wheels ride on the chassis: their mass and inertia join it.
             for anchor in wheel_anchor {
-                mass_props = mass_props + wheel_props(anchor);
+                mass_props += wheel_props(anchor);
             }
         }
         let chassis = world.insert_body(
