@@ -12,7 +12,8 @@
 //! twin's physics the same way every time.
 //!
 //! Invariants: deterministic (no randomness, no clock); one controller
-//! update per control tick of [`SUBSTEPS_PER_TICK`] substeps.
+//! update per 1/30 s control tick at any physics rate, so a slower physics
+//! rate does not also slow the driver.
 
 use core::ops::ControlFlow;
 
@@ -21,6 +22,8 @@ use super::{ActuatorCommand, GroundTruth, PlanarPose, World, WorldConfig, WorldE
 
 /// Substeps per control tick: one 1/30 s control period at the default 240 Hz.
 pub const SUBSTEPS_PER_TICK: u32 = 8;
+/// The driver's control rate, Hz.
+const CONTROL_HZ: f32 = 30.0;
 
 /// Duty held at zero speed error: roughly what rolls the robot at
 /// walking-pace speeds, so the P term only trims.
@@ -65,12 +68,13 @@ impl StraightDriver {
         mut observe: impl FnMut(&GroundTruth) -> ControlFlow<()>,
     ) -> Result<GroundTruth, WorldError> {
         let wheel_radius_m = world.config().robot.wheel_radius_m;
-        let tick_hz = world.config().physics.physics_hz / SUBSTEPS_PER_TICK as f32;
-        let ticks = (seconds * tick_hz) as u32;
+        let physics_hz = world.config().physics.physics_hz;
+        let per_tick = ((physics_hz / CONTROL_HZ).round() as u32).max(1);
+        let ticks = (seconds * physics_hz / per_tick as f32) as u32;
         let mut truth = world.ground_truth();
         for _ in 0..ticks {
             world.set_actuators(self.command(wheel_radius_m, &truth))?;
-            for _ in 0..SUBSTEPS_PER_TICK {
+            for _ in 0..per_tick {
                 let _ = world.step(1);
                 truth = world.ground_truth();
                 if observe(&truth).is_break() {
