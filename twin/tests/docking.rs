@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{SUBSTEPS_PER_TICK, approach_pose, drive, drive_straight, world};
+use common::{SUBSTEPS_PER_TICK, approach_pose, config_at, drive, drive_straight, world};
 use emergent_station::StationState;
 use emergent_twin::world::config::Fidelity;
 use emergent_twin::world::dock_outline::docked_pose;
@@ -11,11 +11,7 @@ use emergent_twin::world::{PlanarPose, WorldConfig};
 /// The default world at each fidelity: the fast model must keep the dock's
 /// mechanics (README, "Fidelity").
 fn configs() -> [WorldConfig; 2] {
-    [Fidelity::Reference, Fidelity::Fast].map(|fidelity| {
-        let mut cfg = WorldConfig::default();
-        cfg.physics.fidelity = fidelity;
-        cfg
-    })
+    [Fidelity::Reference, Fidelity::Fast].map(config_at)
 }
 
 /// Pose of a robot facing straight into the dock with its centre at `x_m` along

@@ -5,16 +5,10 @@
 
 mod common;
 
-use common::{drive, drive_straight, world};
+use common::{config_at, drive, drive_straight, world};
 use emergent_twin::world::config::Fidelity;
 use emergent_twin::world::dock_outline::docked_pose;
-use emergent_twin::world::{PlanarPose, World, WorldConfig};
-
-fn config(fidelity: Fidelity) -> WorldConfig {
-    let mut cfg = WorldConfig::default();
-    cfg.physics.fidelity = fidelity;
-    cfg
-}
+use emergent_twin::world::{PlanarPose, World};
 
 /// Relative difference of `fast` from `reference`.
 fn off_by(fast: f64, reference: f64) -> f64 {
@@ -24,7 +18,7 @@ fn off_by(fast: f64, reference: f64) -> f64 {
 /// Joules drawn from the cell per metre driven straight across open floor at
 /// `speed_m_s` by the scripted driver.
 fn energy_per_metre(fidelity: Fidelity, speed_m_s: f32) -> f64 {
-    let cfg = config(fidelity);
+    let cfg = config_at(fidelity);
     let mut w = world(cfg, 5);
     // The room's centre, heading for its far wall: 20 s at 0.2 m/s stays clear.
     if let Err(e) = w.teleport_robot(PlanarPose::new(-0.4, 0.0, 0.0)) {
@@ -71,7 +65,7 @@ fn energy_per_metre_driven_is_the_same_at_both_fidelities() {
 /// Seconds of charging current and the charge gained over `minutes` by a
 /// robot seated by hand with its motors off.
 fn charging(fidelity: Fidelity, minutes: f32) -> (f64, f64) {
-    let cfg = config(fidelity);
+    let cfg = config_at(fidelity);
     let seat = docked_pose(&cfg.dock.pose);
     let mut w: World = world(cfg, 9);
     if let Err(e) = w.teleport_robot(seat) {
@@ -114,7 +108,7 @@ fn a_seated_robot_charges_the_same_at_both_fidelities() {
 fn a_robot_driven_into_the_dock_seats_the_same_at_both_fidelities() {
     // Same start, same driver: both end on the pins with the same circuit.
     for fidelity in [Fidelity::Reference, Fidelity::Fast] {
-        let cfg = config(fidelity);
+        let cfg = config_at(fidelity);
         let start = common::approach_pose(&cfg, 0.0, 0.0, 0.3);
         let mut w = world(cfg, 2);
         if let Err(e) = w.teleport_robot(start) {

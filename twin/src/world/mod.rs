@@ -252,7 +252,7 @@ impl World {
         self.robot
             .drive_wheels(&mut self.physics, torques, damping, dt);
         self.physics.step();
-        self.robot.after_step(&self.physics);
+        self.robot.after_step(&self.physics.bodies);
         // The magnet's pull may outweigh the push on the shell: the switch then
         // rests open, it does not read a negative force.
         self.bumper_now_n =

@@ -7,10 +7,18 @@
 
 use core::ops::ControlFlow;
 
+use emergent_twin::world::config::Fidelity;
 use emergent_twin::world::scripted::StraightDriver;
 use emergent_twin::world::{ActuatorCommand, GroundTruth, World, WorldConfig};
 
 pub use emergent_twin::world::scripted::{SUBSTEPS_PER_TICK, approach_pose};
+
+/// The default world at `fidelity`.
+pub fn config_at(fidelity: Fidelity) -> WorldConfig {
+    let mut cfg = WorldConfig::default();
+    cfg.physics.fidelity = fidelity;
+    cfg
+}
 
 /// Builds a world or fails the test with the error.
 pub fn world(cfg: WorldConfig, seed: u64) -> World {

@@ -212,11 +212,14 @@ impl RobotBody {
                 Wheels::Jointed(wheels)
             }
             Fidelity::Fast => {
-                let tyres = wheel_anchor
-                    .map(|anchor| world.insert_collider(tyre().translation(anchor), Some(chassis)));
+                let tyres = wheel_anchor.map(|anchor| {
+                    let tyre = world.insert_collider(tyre().translation(anchor), Some(chassis));
+                    (tyre, anchor)
+                });
                 Wheels::OneBody(OneBody::new(
                     tyres,
-                    [caster, shell],
+                    caster,
+                    shell,
                     cfg.wheel_radius_m,
                     wheel_i,
                     cfg.gearbox_friction_nm,
@@ -316,9 +319,9 @@ impl RobotBody {
     }
 
     /// Updates what the wheels read from the step rapier has just taken.
-    pub fn after_step(&mut self, world: &PhysicsWorld) {
+    pub fn after_step(&mut self, bodies: &RigidBodySet) {
         if let Wheels::OneBody(one_body) = &mut self.wheels {
-            one_body.after_step(world, self.chassis);
+            one_body.after_step(bodies, self.chassis);
         }
     }
 

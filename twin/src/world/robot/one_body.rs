@@ -25,9 +25,9 @@ use rapier3d::prelude::*;
 
 /// Sweeps over the rows, from zero each substep. The count is part of the
 /// model: fewer leave jams looser, a converged solve (or a warm start) holds
-/// a robot wedged in a funnel more often than the reference does. 30 is
-/// where the capture envelopes of both shipped docks meet the reference's
-/// best (README, "Fidelity").
+/// a robot wedged in a funnel more often than the reference does. At 10 the
+/// capture envelopes of both shipped docks are within 2 points of the
+/// reference's (README, "Fidelity").
 const SWEEPS: usize = 10;
 /// Total impulse change in one sweep below which the rows have settled, N·s
 /// (a micronewton over a substep).
@@ -114,6 +114,28 @@ impl PushOut {
     }
 }
 
+/// The chassis as the rows see it, from its pose (not rapier's cached world
+/// frame, which lags a teleport by one substep).
+struct Frame {
+    pose: Pose,
+    com: Vector,
+    inv_inertia: AngularInertia,
+    inv_mass: f32,
+}
+
+impl Frame {
+    fn of(body: &RigidBody) -> Self {
+        let pose = *body.position();
+        let local = body.mass_properties().local_mprops;
+        Self {
+            pose,
+            com: local.world_com(&pose),
+            inv_inertia: local.world_inv_inertia(&pose.rotation),
+            inv_mass: local.inv_mass,
+        }
+    }
+}
+
 /// One contact point of the robot this substep.
 #[derive(Debug, Clone, Copy)]
 struct Contact {
@@ -135,8 +157,11 @@ struct Contact {
 pub struct OneBody {
     /// Left tyre, right tyre.
     tyres: [ColliderHandle; 2],
-    /// The caster and the shell: plain friction.
-    others: [ColliderHandle; 2],
+    /// The tyres' centres in the chassis frame.
+    tyre_anchors: [Vector; 2],
+    /// Plain friction, like the shell.
+    caster: ColliderHandle,
+    shell: ColliderHandle,
     radius_m: f32,
     inertia: f32,
     gearbox_friction_nm: f32,
@@ -149,18 +174,22 @@ pub struct OneBody {
 }
 
 impl OneBody {
-    /// The solver for a robot with these colliders; `inertia` is one wheel's
-    /// (kg·m²) and `radius_m` the tyres'.
+    /// The solver for a robot with these colliders; each tyre is given with
+    /// its centre in the chassis frame, `inertia` is one wheel's (kg·m²) and
+    /// `radius_m` the tyres'.
     pub fn new(
-        tyres: [ColliderHandle; 2],
-        others: [ColliderHandle; 2],
+        tyres: [(ColliderHandle, Vector); 2],
+        caster: ColliderHandle,
+        shell: ColliderHandle,
         radius_m: f32,
         inertia: f32,
         gearbox_friction_nm: f32,
     ) -> Self {
         Self {
-            tyres,
-            others,
+            tyres: tyres.map(|(h, _)| h),
+            tyre_anchors: tyres.map(|(_, at)| at),
+            caster,
+            shell,
             radius_m,
             inertia,
             gearbox_friction_nm,
@@ -188,20 +217,20 @@ impl OneBody {
 
     /// Collects the contact points rapier found for the robot's colliders,
     /// with their rows, at the bodies' present poses.
-    fn gather(&mut self, world: &PhysicsWorld, chassis: &RigidBody, dt_s: f32) {
+    fn gather(&mut self, world: &PhysicsWorld, frame: &Frame, push_out: &PushOut, dt_s: f32) {
         self.contacts.clear();
-        let pose = *chassis.position();
-        let local = chassis.mass_properties().local_mprops;
-        let com = local.world_com(&pose);
-        let inv_inertia = local.world_inv_inertia(&pose.rotation);
-        let inv_mass = local.inv_mass;
+        let Frame {
+            pose,
+            com,
+            inv_inertia,
+            inv_mass,
+        } = *frame;
         let fwd = pose.rotation * Vector::X;
-        let push_out = PushOut::of(&world.integration_parameters);
         let colliders = [
             (self.tyres[0], Some(0)),
             (self.tyres[1], Some(1)),
-            (self.others[0], None),
-            (self.others[1], None),
+            (self.caster, None),
+            (self.shell, None),
         ];
         for (collider, wheel) in colliders {
             for pair in world.contact_pairs_with(collider) {
@@ -212,8 +241,7 @@ impl OneBody {
                     continue;
                 };
                 let robot_first = pair.collider1 == collider;
-                // The robot's collider from the chassis pose, not its cached
-                // world pose: that lags a teleport by one substep.
+                // The robot's collider from the chassis pose (see [`Frame`]).
                 let place = |c: &Collider, robot: bool| match (robot, c.position_wrt_parent()) {
                     (true, Some(rel)) => pose * *rel,
                     _ => *c.position(),
@@ -251,7 +279,7 @@ impl OneBody {
                             across: row(up.cross(along)),
                             friction: m.data.friction,
                             wheel,
-                            shell: collider == self.others[1],
+                            shell: collider == self.shell,
                             at: on_robot,
                         });
                     }
@@ -274,34 +302,37 @@ impl OneBody {
         let Some(body) = world.bodies.get(chassis) else {
             return;
         };
-        self.gather(world, body, dt_s);
-        let pose = *body.position();
-        let local = body.mass_properties().local_mprops;
-        let com = local.world_com(&pose);
-        let inv_inertia = local.world_inv_inertia(&pose.rotation);
-        let inv_mass = local.inv_mass;
+        let frame = Frame::of(body);
+        let push_out = PushOut::of(&world.integration_parameters);
+        self.gather(world, &frame, &push_out, dt_s);
+        let Frame {
+            com,
+            inv_inertia,
+            inv_mass,
+            ..
+        } = frame;
         // The chassis's velocity at the end of the substep if nothing touched it.
         let mut v = body.linvel() + (body.user_force() * inv_mass + world.gravity) * dt_s;
         let mut w = body.angvel() + inv_inertia * body.user_torque() * dt_s;
 
-        let creep = PushOut::of(&world.integration_parameters).tyre_keep;
+        let creep = push_out.tyre_keep;
         let motor = torque_nm.map(|t| t / self.radius_m * dt_s);
         let hold = self.gearbox_friction_nm / self.radius_m * dt_s;
+        // A tyre touching at several points (floor and a ramp's edge) shares
+        // its motor among them: evenly at first, then by load.
+        let touches = self.contacts.iter().fold([0u8; 2], |mut n, c| {
+            if let Some(i) = c.wheel {
+                n[i] += 1;
+            }
+            n
+        });
         for sweep in 0..SWEEPS {
-            // A tyre touching at several points (floor and a ramp's edge)
-            // shares its motor among them by load.
             let mut load = [0.0f32; 2];
             for c in &self.contacts {
                 if let Some(i) = c.wheel {
                     load[i] += c.normal.impulse;
                 }
             }
-            let touches = self.contacts.iter().fold([0u8; 2], |mut n, c| {
-                if let Some(i) = c.wheel {
-                    n[i] += 1;
-                }
-                n
-            });
             let mut moved = 0.0;
             for c in &mut self.contacts {
                 moved += c
@@ -397,23 +428,15 @@ impl OneBody {
     }
 
     /// Reads the rolling wheels' speeds from the chassis rapier has just moved.
-    pub fn after_step(&mut self, world: &PhysicsWorld, chassis: RigidBodyHandle) {
-        let Some(body) = world.bodies.get(chassis) else {
+    pub fn after_step(&mut self, bodies: &RigidBodySet, chassis: RigidBodyHandle) {
+        let Some(body) = bodies.get(chassis) else {
             return;
         };
         let pose = *body.position();
         let fwd = pose.rotation * Vector::X;
-        for (i, tyre) in self.tyres.iter().enumerate() {
-            let Some(rel) = world
-                .colliders
-                .get(*tyre)
-                .and_then(|c| c.position_wrt_parent())
-            else {
-                continue;
-            };
-            let centre = pose * rel.translation;
+        for (i, anchor) in self.tyre_anchors.iter().enumerate() {
             if self.rolling[i] {
-                let contact = centre - Vector::Z * self.radius_m;
+                let contact = pose * *anchor - Vector::Z * self.radius_m;
                 self.omega_rad_s[i] = body.velocity_at_point(contact).dot(fwd) / self.radius_m;
             }
         }
