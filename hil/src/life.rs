@@ -69,6 +69,31 @@ impl StartingLife {
         &self,
         config: &OrganismConfig<SENSORS, ACTUATORS>,
     ) -> Result<Self, RigError> {
+        self.reencoded(config, NativeOrganism::restart_couplings)
+    }
+
+    /// The same life with what it learned forgotten
+    /// ([`Organism::forget_learning`]): the homing trials' control, a body
+    /// that lived as long but knows nothing.
+    ///
+    /// # Errors
+    /// [`RigError::Life`] if the life does not restore into `config`.
+    ///
+    /// [`Organism::forget_learning`]: emergent_firmware::organism::Organism::forget_learning
+    pub fn without_learning(
+        &self,
+        config: &OrganismConfig<SENSORS, ACTUATORS>,
+    ) -> Result<Self, RigError> {
+        self.reencoded(config, NativeOrganism::forget_learning)
+    }
+
+    /// Restores the life into `config`'s body, applies `change`, and
+    /// encodes it again under the same sequence number.
+    fn reencoded(
+        &self,
+        config: &OrganismConfig<SENSORS, ACTUATORS>,
+        change: fn(&mut NativeOrganism),
+    ) -> Result<Self, RigError> {
         let failed = |source| RigError::Life {
             path: self.path.clone(),
             source,
@@ -81,7 +106,7 @@ impl StartingLife {
             .map_err(|e| failed(LinkError::LifeState(e)))?;
         life_state::restore(&mut *organism, &mut &self.blob[..])
             .map_err(|e| failed(LinkError::LifeState(e)))?;
-        organism.restart_couplings();
+        change(&mut organism);
         Ok(Self {
             path: self.path.clone(),
             blob: encode_life(&organism, header.sequence).map_err(failed)?,
@@ -200,6 +225,7 @@ pub fn inspect(path: &Path) -> Result<LifeReport, RigError> {
 #[cfg(test)]
 mod tests {
     use emergent_firmware::frame::SensorFrame;
+    use emergent_firmware::organism::taxis::Taxis;
 
     use super::*;
 
@@ -237,5 +263,43 @@ mod tests {
             damaged.on_new_battery(&config),
             Err(RigError::Life { .. })
         ));
+    }
+
+    #[test]
+    fn a_life_without_learning_keeps_its_body_and_forgets_its_memory() {
+        let config = reference_config(7).expect("reference");
+        let mut lived = Box::new(NativeOrganism::new());
+        lived.configure(&config).expect("configure");
+        // A world that changes, so contingencies and places are learned.
+        for t in 0..2_000u32 {
+            let mut frame = SensorFrame::zeroed(t);
+            for (k, c) in frame.counts.iter_mut().enumerate() {
+                *c = ((t / 7 + k as u32 * 13) % 97) as i16 * 40;
+            }
+            lived.tick(&frame);
+        }
+        assert!(lived.life().memory.occupied() > 0, "it learned something");
+        assert!(lived.life().spatial.occupied() > 0, "it knows places");
+        let life = StartingLife {
+            path: PathBuf::from("life.bin"),
+            blob: encode_life(&lived, 5).expect("encodes"),
+        };
+
+        let forgetful = life.without_learning(&config).expect("restores");
+        let mut restored = Box::new(NativeOrganism::new());
+        restored.configure(&config).expect("configure");
+        life_state::restore(&mut *restored, &mut &forgetful.blob[..]).expect("restores");
+        let (was, is) = (lived.life(), restored.life());
+        assert_eq!(is.memory.occupied(), 0);
+        assert_eq!(is.spatial.occupied(), 0);
+        assert_eq!(is.taxis, Taxis::new());
+        assert_eq!(is.age, was.age);
+        assert_eq!(is.physiology, was.physiology);
+        assert_eq!(is.slow, was.slow);
+        assert_eq!(is.relief_trend, was.relief_trend);
+        assert_eq!(
+            is.coupling_state, was.coupling_state,
+            "same cell, same gauge"
+        );
     }
 }

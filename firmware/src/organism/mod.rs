@@ -304,6 +304,20 @@ impl<const S: usize, const A: usize, const C: usize> Life<S, A, C> {
             spatial: SpatialMemory::new(),
         }
     }
+
+    /// Forgets what was learned (the contingencies and their traces, the
+    /// places and their values, the taxis, the TD baselines) and keeps what
+    /// was lived through (age, physiology, slow readings, trends, the
+    /// random stream): the control that tells a learned skill from a body
+    /// that has merely settled.
+    pub fn forget_learning(&mut self) {
+        self.memory = ContingencyMemory::new();
+        self.traces = EligibilityTraces::EMPTY;
+        self.spatial = SpatialMemory::new();
+        self.taxis = Taxis::new();
+        self.td_baseline = [ZERO; CONTEXTS];
+        self.previous_value = ZERO;
+    }
 }
 
 /// What the last tick computed, for telemetry and tests (not life state).
@@ -409,6 +423,11 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
         for (state, c) in states.zip(&self.config.couplings) {
             *state = c.initial_state();
         }
+    }
+
+    /// Forgets what this life learned; see [`Life::forget_learning`].
+    pub fn forget_learning(&mut self) {
+        self.life.forget_learning();
     }
 
     /// The configuration in force.

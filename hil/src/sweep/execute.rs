@@ -17,7 +17,9 @@ use super::file::{History, Homing, SweepFile};
 use super::plan::{self, PlannedRun, Shard};
 use super::row::{HomingTrials, Outcome, Row};
 use crate::backend::native_link;
+use crate::body_adapter::{ACTUATORS, SENSORS};
 use crate::error::RigError;
+use crate::life::StartingLife;
 use crate::lockstep::{self, Outputs, RunOptions};
 use crate::progress::Progress;
 use crate::record::{Summary, read_recording};
@@ -335,7 +337,20 @@ fn homing(
     let mut trials = HomingTrials {
         lived: Vec::new(),
         newborn: Vec::new(),
+        forgotten: Vec::new(),
     };
+    let forgotten = dir.join("life-forgotten.bin");
+    let Some(lived) = StartingLife::read(life)? else {
+        return Err(RigError::Body(format!(
+            "the life {} to run homing trials from is missing",
+            life.display()
+        )));
+    };
+    let without = lived.without_learning(&scenario.config::<SENSORS, ACTUATORS>()?)?;
+    crate::atomic_file::write(&forgotten, &without.blob).map_err(|e| RigError::Output {
+        path: forgotten.clone(),
+        source: e,
+    })?;
     for (k, start) in homing.starts.iter().enumerate() {
         let seed = scenario_stream_seed(scenario.run.seed, &format!("homing-{k}")) >> 1;
         let overrides = [
@@ -357,11 +372,20 @@ fn homing(
             ),
         ];
         let trial = after_life_scenario(scenario, &overrides)?;
-        for (with_life, times) in [(Some(life), &mut trials.lived), (None, &mut trials.newborn)] {
+        let arms = [
+            (Some(life), "", &mut trials.lived),
+            (None, "", &mut trials.newborn),
+            (
+                Some(forgotten.as_path()),
+                "-forgotten",
+                &mut trials.forgotten,
+            ),
+        ];
+        for (with_life, arm, times) in arms {
             let summary = run_after_life(
                 &trial,
                 with_life,
-                &dir.join(format!("{k}")),
+                &dir.join(format!("{k}{arm}")),
                 Outputs::SummaryOnly,
                 bar,
             )?;
@@ -395,8 +419,7 @@ fn probe(
     let probe = after_life_scenario(scenario, &overrides)?;
     run_after_life(&probe, Some(life), dir, Outputs::All, bar)?;
     let recording = read_recording(&dir.join("telemetry.mcap")).map_err(RigError::BadRecording)?;
-    let config =
-        probe.config::<{ crate::body_adapter::SENSORS }, { crate::body_adapter::ACTUATORS }>()?;
+    let config = probe.config::<SENSORS, ACTUATORS>()?;
     let spans: Vec<(f32, f32)> = config
         .schema
         .actuators

@@ -69,8 +69,8 @@ pub struct SweepFile {
 
 /// The homing trials, which measure whether a life learned its way back:
 /// after its life, each individual is put at each start pose, hungry, with
-/// no caretaker, once with its life and once as a newborn on the same
-/// trial seed. A trial comes home when the robot docks itself (reaches the
+/// no caretaker, on the same trial seed three times: with its life, with
+/// its life but its learning forgotten, and as a newborn. A trial comes home when the robot docks itself (reaches the
 /// pins from more than 1 m and holds them 60 s) before `trial_s`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Homing {

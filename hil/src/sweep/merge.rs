@@ -108,7 +108,7 @@ impl Estimate {
 }
 
 /// The figures of the table, in column order: key, heading, unit note.
-pub const FIGURES: [(&str, &str); 22] = [
+pub const FIGURES: [(&str, &str); 24] = [
     ("survival", "survival (no brownout)"),
     ("alive_h", "time alive (h)"),
     ("rescues_per_day", "rescues / day"),
@@ -137,6 +137,11 @@ pub const FIGURES: [(&str, &str); 22] = [
     ("homed_lived", "homed from far after its life (share)"),
     ("homed_newborn", "homed from far as a newborn (share)"),
     ("homing_gain", "homed, life − newborn (share)"),
+    (
+        "homed_forgotten",
+        "homed from far after its life, learning forgotten (share)",
+    ),
+    ("homing_learned", "homed, life − life forgotten (share)"),
 ];
 
 /// One condition (with its axis values) over its seeds.
@@ -431,6 +436,16 @@ fn group(rows: &[&Row]) -> Group {
         "homing_gain",
         shares(|t| {
             Some(HomingTrials::homed_share(&t.lived)? - HomingTrials::homed_share(&t.newborn)?)
+        }),
+    );
+    put(
+        "homed_forgotten",
+        shares(|t| HomingTrials::homed_share(&t.forgotten)).map(Estimate::fraction),
+    );
+    put(
+        "homing_learned",
+        shares(|t| {
+            Some(HomingTrials::homed_share(&t.lived)? - HomingTrials::homed_share(&t.forgotten)?)
         }),
     );
 
@@ -872,8 +887,17 @@ mod tests {
         }
     }
 
-    /// `row` with homing trials: `lived` and `newborn` homed of four each.
+    /// `row` with homing trials: `lived`, `newborn` and `forgotten` homed
+    /// of four each.
     fn homed(condition: &str, seed: u64, lived: usize, newborn: usize) -> Row {
+        homed_or_forgotten(condition, seed, [lived, newborn, 0])
+    }
+
+    fn homed_or_forgotten(
+        condition: &str,
+        seed: u64,
+        [lived, newborn, forgotten]: [usize; 3],
+    ) -> Row {
         let mut r = row(condition, seed, 0.0, 0);
         let trials = |n: usize| {
             (0..4)
@@ -884,6 +908,7 @@ mod tests {
             *homing = Some(HomingTrials {
                 lived: trials(lived),
                 newborn: trials(newborn),
+                forgotten: trials(forgotten),
             });
         }
         r
@@ -913,6 +938,14 @@ mod tests {
         // Gains per seed, full 3/4, 2/4, 2/4 against masked 0, −1/4, 1/4:
         // a life gains full 3/4, 3/4 and 1/4 more than it gains masked.
         assert!(close(&d["homing_gain"], 7.0 / 12.0), "{d:?}");
+        // What a life gains over itself forgotten, seed by seed.
+        let rows = [
+            homed_or_forgotten("full", 1, [3, 1, 1]),
+            homed_or_forgotten("full", 2, [2, 1, 2]),
+        ];
+        let full = &table(rows.to_vec()).groups[0].figures;
+        assert!(close(&full["homed_forgotten"], 3.0 / 8.0), "{full:?}");
+        assert!(close(&full["homing_learned"], 1.0 / 4.0), "{full:?}");
         // Rows without trials have no homing figures at all.
         let plain = table(vec![row("full", 1, 0.1, 1), row("x", 1, 0.0, 2)]);
         assert!(!plain.groups[0].figures.contains_key("homed_lived"));
