@@ -339,6 +339,10 @@ fn homing(
         newborn: Vec::new(),
         forgotten: Vec::new(),
     };
+    std::fs::create_dir_all(dir).map_err(|e| RigError::Output {
+        path: dir.to_path_buf(),
+        source: e,
+    })?;
     let forgotten = dir.join("life-forgotten.bin");
     let Some(lived) = StartingLife::read(life)? else {
         return Err(RigError::Body(format!(
