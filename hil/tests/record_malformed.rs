@@ -11,7 +11,7 @@ use std::sync::OnceLock;
 use emergent_hil::record::TelemetryWriter;
 use emergent_hil::record::telemetry::read_recording_bytes;
 use proptest::prelude::*;
-use record_common::{events, meta, record, scratch};
+use record_common::{events, meta, record, scene, scratch};
 
 /// A small valid recording, written once.
 fn valid() -> &'static [u8] {
@@ -21,7 +21,7 @@ fn valid() -> &'static [u8] {
         let path = dir.join("small.mcap");
         let docked = [20..40, 44..48];
         let off = 50..60;
-        let mut w = TelemetryWriter::create(&path, &meta()).expect("create");
+        let mut w = TelemetryWriter::create(&path, &meta(), scene(), None).expect("create");
         for i in 0..80 {
             w.tick(&record(i, &docked, &off)).expect("tick");
             w.events(&events(i, &docked, &off)).expect("events");

@@ -13,7 +13,7 @@ use emergent_hil::record::{
 };
 use emergent_hil::signals::Event;
 use emergent_twin::world::config::WorldConfig;
-use record_common::{TICK_HZ, events, meta, record, scratch};
+use record_common::{TICK_HZ, events, meta, record, scene, scratch};
 
 const TICKS: u32 = 400;
 const OFF: std::ops::Range<u32> = 300..340;
@@ -41,7 +41,8 @@ fn expectations() -> Vec<ExpectationResult> {
 /// events fed in and the summary.
 fn write_all(dir: &std::path::Path, ticks: u32) -> (Vec<Event>, Summary) {
     let docked = docked();
-    let mut telemetry = TelemetryWriter::create(&dir.join("run.mcap"), &meta()).expect("create");
+    let mut telemetry =
+        TelemetryWriter::create(&dir.join("run.mcap"), &meta(), scene(), None).expect("create");
     let mut summary = SummaryBuilder::new("synthetic", 7, TICK_HZ, (3.0, 3.0));
     let mut report = ReportBuilder::new();
     let mut all_events = Vec::new();
@@ -118,7 +119,7 @@ fn the_same_run_gives_the_same_mcap_bytes() {
 }
 
 #[test]
-fn the_mcap_has_every_channel_with_a_json_schema_and_both_metadata_records() {
+fn the_mcap_has_every_channel_with_a_schema_and_both_metadata_records() {
     let dir = scratch("channels");
     write_all(&dir, TICKS);
     let bytes = std::fs::read(dir.join("run.mcap")).expect("read");
@@ -126,13 +127,20 @@ fn the_mcap_has_every_channel_with_a_json_schema_and_both_metadata_records() {
         .expect("summary")
         .expect("present");
     let mut topics = BTreeMap::new();
+    let well_known = ["/scene", "/tf", "/truth/trail", "/log"];
     for c in summary.channels.values() {
         let schema = c.schema.as_ref().expect("schema");
+        topics.insert(c.topic.clone(), c.id);
+        if well_known.contains(&c.topic.as_str()) {
+            assert_eq!(schema.encoding, "protobuf", "{}", c.topic);
+            assert_eq!(c.message_encoding, "protobuf", "{}", c.topic);
+            assert!(schema.name.starts_with("foxglove."), "{}", c.topic);
+            continue;
+        }
         assert_eq!(schema.encoding, "jsonschema", "{}", c.topic);
         assert_eq!(c.message_encoding, "json", "{}", c.topic);
         let doc: serde_json::Value = serde_json::from_slice(&schema.data).expect("schema json");
         assert_eq!(doc["type"], "object", "{}", c.topic);
-        topics.insert(c.topic.clone(), c.id);
     }
     let expected = [
         "/sensors",
@@ -147,6 +155,10 @@ fn the_mcap_has_every_channel_with_a_json_schema_and_both_metadata_records() {
         "/events",
         "/frames",
         "/organism",
+        "/scene",
+        "/tf",
+        "/truth/trail",
+        "/log",
     ];
     for t in expected {
         assert!(topics.contains_key(t), "missing {t}");
@@ -320,4 +332,60 @@ fn a_two_hour_report_stays_under_two_megabytes() {
     let html = std::fs::read_to_string(&path).expect("read");
     assert_well_formed(&html);
     assert!(html.contains("<svg"));
+}
+
+#[test]
+fn the_mcap_draws_in_foxglove_with_well_known_schemas() {
+    use foxglove::Decode;
+    use foxglove::messages::{FrameTransforms, SceneUpdate};
+
+    let dir = scratch("well-known");
+    write_all(&dir, TICKS);
+    let bytes = std::fs::read(dir.join("run.mcap")).expect("read");
+    let mut tf = Vec::new();
+    let mut scenes = Vec::new();
+    let mut trail_points = 0;
+    for message in mcap::MessageStream::new(&bytes).expect("mcap") {
+        let m = message.expect("message");
+        let schema = m.channel.schema.as_ref().map(|s| s.name.as_str());
+        match m.channel.topic.as_str() {
+            "/tf" => {
+                assert_eq!(schema, Some("foxglove.FrameTransforms"));
+                tf.push(FrameTransforms::decode(&m.data[..]).expect("tf"));
+            }
+            "/scene" => {
+                assert_eq!(schema, Some("foxglove.SceneUpdate"));
+                scenes.push(SceneUpdate::decode(&m.data[..]).expect("scene"));
+            }
+            "/truth/trail" => {
+                let u = SceneUpdate::decode(&m.data[..]).expect("trail");
+                trail_points += u.entities[0].lines[0].points.len();
+            }
+            _ => {}
+        }
+    }
+    // Every tick moves the robot's frame, as the truth has it.
+    assert_eq!(tf.len(), TICKS as usize);
+    let docked = docked();
+    let last = record(TICKS - 1, &docked, &OFF);
+    let t = &tf[TICKS as usize - 1].transforms[0];
+    assert_eq!(
+        (t.parent_frame_id.as_str(), t.child_frame_id.as_str()),
+        ("world", "robot")
+    );
+    let at = t.translation.expect("translation");
+    assert!((at.x - f64::from(last.truth.x_m)).abs() < 1e-6, "{at:?}");
+    // One layout at the start, in frames the transforms reach.
+    assert_eq!(scenes.len(), 1);
+    for e in &scenes[0].entities {
+        assert!(
+            ["world", "robot"].contains(&e.frame_id.as_str()),
+            "{}",
+            e.frame_id
+        );
+    }
+    // The trail holds every tick of each completed second, plus the joint
+    // to the next second.
+    let seconds = (TICKS / TICK_HZ - 1) as usize;
+    assert_eq!(trail_points, seconds * (TICK_HZ as usize + 1));
 }

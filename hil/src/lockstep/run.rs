@@ -20,6 +20,7 @@ use crate::expectation::Checker;
 use crate::life::StartingLife;
 use crate::link::Link;
 use crate::progress::{Progress, RunProgress};
+use crate::record::scene::Scene;
 use crate::record::{
     self, ExpectationResult, ReportBuilder, RunMeta, Summary, SummaryBuilder, TelemetryWriter,
 };
@@ -95,6 +96,8 @@ impl Observers {
                 Some(TelemetryWriter::create(
                     &options.out_dir.join("telemetry.mcap"),
                     &meta,
+                    Scene::new(&scenario.world, &scenario.perturbations, run.tick_hz),
+                    None,
                 )?)
             }
             Outputs::SummaryOnly => None,

@@ -76,6 +76,16 @@ pub enum RecordError {
         /// What is missing or inconsistent.
         what: String,
     },
+    /// A well-known (protobuf) message did not encode.
+    #[error("{}: {topic} does not encode: {what}", path.display())]
+    Protobuf {
+        /// The file at fault.
+        path: PathBuf,
+        /// The channel.
+        topic: &'static str,
+        /// What the encoder said.
+        what: String,
+    },
     /// A chart could not be drawn.
     #[error("{}: cannot draw {chart}: {what}", path.display())]
     Plot {
@@ -106,6 +116,7 @@ impl RecordError {
                 "the run was killed before its first chunk (about 30 s of ticks) was written; record it again"
             }
             Self::Json { .. } => "the file was edited or truncated; regenerate it with `rig run`",
+            Self::Protobuf { .. } => "a bug in the rig: please report it with the scenario",
             Self::Junit { .. } | Self::Plot { .. } => {
                 "an expectation name or detail may hold characters XML cannot carry"
             }

@@ -4,7 +4,8 @@
 //! What it does: observers that the loop feeds with each [`TickRecord`] and
 //! the [`Event`]s of that tick, one file per output:
 //! - [`telemetry`]: an MCAP file with one JSON channel per stream (Foxglove
-//!   plots it as is) and a compact `/frames` channel that is enough for a
+//!   plots it as is), the [`scene`] in Foxglove's well-known schemas (its 3D
+//!   panel draws it) and a compact `/frames` channel that is enough for a
 //!   replay; [`read_recording`] reads it back;
 //! - [`summary`]: the run's numbers, which `summary.<field>` expectations ask;
 //! - [`report`]: a self-contained HTML page with a map and decimated plots;
@@ -31,6 +32,7 @@ mod decimate;
 mod error;
 pub mod junit;
 pub mod report;
+pub mod scene;
 pub mod storyline;
 pub mod summary;
 pub mod telemetry;

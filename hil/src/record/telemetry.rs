@@ -15,6 +15,13 @@
 //! - `/events`: each [`Event`] exactly as it serialises;
 //! - `/frames`: `tick`, `powered`, `sensors` and `actions` as count arrays.
 //!
+//! And in Foxglove's well-known schemas (protobuf), so its 3D panel draws the
+//! run with no set-up: `/scene`, `/tf`, `/truth/trail` and `/log` (see
+//! [`super::scene`]).
+//!
+//! Every message can also go to a [`Mirror`] as it is written: the live
+//! view publishes the same channels, bytes and times as the file.
+//!
 //! Metadata records: `scenario` (`name`, `toml`: the resolved scenario
 //! text) and `run` (`seed`, `tick_hz`, `physics_hz`, `rig_version`,
 //! `fingerprint`, `sensor_names`, `actuator_names`).
@@ -46,7 +53,10 @@ use serde::ser::SerializeMap;
 use serde::{Deserialize, Serialize, Serializer};
 use serde_json::json;
 
+use foxglove::Encode;
+
 use super::RecordError;
+use super::scene::Scene;
 use crate::signals::{Event, MemoryFigures, TickRecord, VARIABLES};
 
 /// What a run was: everything besides the ticks that a replay or a report
@@ -116,10 +126,14 @@ enum Topic {
     Events,
     Frames,
     Organism,
+    Scene,
+    Transforms,
+    Trail,
+    Log,
 }
 
 impl Topic {
-    const ALL: [Topic; 12] = [
+    const ALL: [Topic; 16] = [
         Topic::Sensors,
         Topic::Actions,
         Topic::Physiology,
@@ -132,6 +146,10 @@ impl Topic {
         Topic::Events,
         Topic::Frames,
         Topic::Organism,
+        Topic::Scene,
+        Topic::Transforms,
+        Topic::Trail,
+        Topic::Log,
     ];
 
     fn name(self) -> &'static str {
@@ -148,7 +166,45 @@ impl Topic {
             Topic::Events => "/events",
             Topic::Frames => "/frames",
             Topic::Organism => "/organism",
+            Topic::Scene => "/scene",
+            Topic::Transforms => "/tf",
+            Topic::Trail => "/truth/trail",
+            Topic::Log => "/log",
         }
+    }
+
+    /// `protobuf` for Foxglove's well-known schemas, `json` for the rest.
+    fn message_encoding(self) -> &'static str {
+        match self {
+            Topic::Scene | Topic::Transforms | Topic::Trail | Topic::Log => "protobuf",
+            _ => "json",
+        }
+    }
+
+    /// How the channel is registered: its schema and message encoding.
+    fn spec(self, meta: &RunMeta) -> Result<ChannelSpec, serde_json::Error> {
+        let known = match self {
+            Topic::Scene | Topic::Trail => foxglove::messages::SceneUpdate::get_schema(),
+            Topic::Transforms => foxglove::messages::FrameTransforms::get_schema(),
+            Topic::Log => foxglove::messages::Log::get_schema(),
+            _ => None,
+        };
+        Ok(match known {
+            Some(known) => ChannelSpec {
+                topic: self.name(),
+                schema_name: known.name,
+                schema_encoding: known.encoding,
+                schema: known.data.into_owned(),
+                message_encoding: self.message_encoding(),
+            },
+            None => ChannelSpec {
+                topic: self.name(),
+                schema_name: self.schema_name().into(),
+                schema_encoding: "jsonschema".into(),
+                schema: serde_json::to_vec(&self.schema(meta))?,
+                message_encoding: self.message_encoding(),
+            },
+        })
     }
 
     /// The schema's name, shown by Foxglove next to the topic.
@@ -166,6 +222,9 @@ impl Topic {
             Topic::Events => "emergent.Event",
             Topic::Frames => "emergent.Frame",
             Topic::Organism => "emergent.MemoryHealth",
+            Topic::Scene | Topic::Trail => "foxglove.SceneUpdate",
+            Topic::Transforms => "foxglove.FrameTransforms",
+            Topic::Log => "foxglove.Log",
         }
     }
 
@@ -227,6 +286,8 @@ impl Topic {
                 "credited": int, "discredited": int, "place_cells": int,
                 "place_entropy": num, "place_value_spread": num
             })),
+            // Protobuf, described by Foxglove's own schemas (`spec`).
+            Topic::Scene | Topic::Transforms | Topic::Trail | Topic::Log => json!({}),
         }
     }
 }
@@ -340,9 +401,35 @@ const INITIAL_LIFE: &str = "initial_life";
 /// that memory stays flat.
 const CHUNK_BYTES: u64 = 1024 * 1024;
 
+/// One channel as it is registered: in the file and in a [`Mirror`].
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ChannelSpec {
+    /// The topic, `/sensors` ...
+    pub topic: &'static str,
+    /// The schema's name (`emergent.SensorCounts`, `foxglove.SceneUpdate`).
+    pub schema_name: String,
+    /// `jsonschema` or `protobuf`.
+    pub schema_encoding: String,
+    /// The schema itself.
+    pub schema: Vec<u8>,
+    /// `json` or `protobuf`.
+    pub message_encoding: &'static str,
+}
+
+/// Another place the recording's messages go as they are written (the
+/// live view). It must not block: a run never waits for a viewer.
+pub trait Mirror {
+    /// Registers the channels, in [`Mirror::publish`]'s index order; called
+    /// once, before any message.
+    fn advertise(&mut self, channels: &[ChannelSpec]);
+    /// One message on channel `channel`, at virtual time `log_time_ns`.
+    fn publish(&mut self, channel: usize, log_time_ns: u64, message: &[u8]);
+}
+
 /// Streams a run's telemetry into an MCAP file.
 pub struct TelemetryWriter {
     sink: Sink,
+    scene: Scene,
     sensor_names: Vec<String>,
     actuator_names: Vec<String>,
 }
@@ -352,6 +439,7 @@ pub struct TelemetryWriter {
 struct Sink {
     path: PathBuf,
     writer: mcap::Writer<BufWriter<File>>,
+    mirror: Option<Box<dyn Mirror>>,
     channel_ids: [u16; Topic::ALL.len()],
     sequences: [u32; Topic::ALL.len()],
     tick_hz: u64,
@@ -360,9 +448,15 @@ struct Sink {
 }
 
 impl TelemetryWriter {
-    /// Creates `path`, registers every channel with its schema and writes
-    /// the `scenario` and `run` metadata records.
-    pub fn create(path: &Path, meta: &RunMeta) -> Result<Self, RecordError> {
+    /// Creates `path`, registers every channel with its schema (in `mirror`
+    /// too), writes the `scenario` and `run` metadata records, and the
+    /// `scene`'s layout at tick 0.
+    pub fn create(
+        path: &Path,
+        meta: &RunMeta,
+        scene: Scene,
+        mut mirror: Option<Box<dyn Mirror>>,
+    ) -> Result<Self, RecordError> {
         if meta.tick_hz == 0 {
             return Err(RecordError::InvalidMeta {
                 what: "tick_hz is 0, so virtual time cannot be stamped".into(),
@@ -399,20 +493,32 @@ impl TelemetryWriter {
             .create(BufWriter::new(file))
             .map_err(mcap_err)?;
 
-        let mut channel_ids = [0u16; Topic::ALL.len()];
-        for (slot, topic) in channel_ids.iter_mut().zip(Topic::ALL) {
-            let schema =
-                serde_json::to_vec(&topic.schema(meta)).map_err(|source| RecordError::Json {
+        let specs = Topic::ALL
+            .iter()
+            .map(|topic| {
+                topic.spec(meta).map_err(|source| RecordError::Json {
                     path: path.to_path_buf(),
                     context: format!("schema of {}", topic.name()),
                     source,
-                })?;
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let mut channel_ids = [0u16; Topic::ALL.len()];
+        for (slot, spec) in channel_ids.iter_mut().zip(&specs) {
             let schema_id = writer
-                .add_schema(topic.schema_name(), "jsonschema", &schema)
+                .add_schema(&spec.schema_name, &spec.schema_encoding, &spec.schema)
                 .map_err(mcap_err)?;
             *slot = writer
-                .add_channel(schema_id, topic.name(), "json", &BTreeMap::new())
+                .add_channel(
+                    schema_id,
+                    spec.topic,
+                    spec.message_encoding,
+                    &BTreeMap::new(),
+                )
                 .map_err(mcap_err)?;
+        }
+        if let Some(mirror) = &mut mirror {
+            mirror.advertise(&specs);
         }
 
         let json_list = |names: &[String], key: &str| {
@@ -467,15 +573,19 @@ impl TelemetryWriter {
                 .map_err(mcap_err)?;
         }
 
+        let mut sink = Sink {
+            path: path.to_path_buf(),
+            writer,
+            mirror,
+            channel_ids,
+            sequences: [0; Topic::ALL.len()],
+            tick_hz: u64::from(meta.tick_hz),
+            buf: Vec::with_capacity(512),
+        };
+        sink.put_known(Topic::Scene, 0, &scene.layout(0))?;
         Ok(Self {
-            sink: Sink {
-                path: path.to_path_buf(),
-                writer,
-                channel_ids,
-                sequences: [0; Topic::ALL.len()],
-                tick_hz: u64::from(meta.tick_hz),
-                buf: Vec::with_capacity(512),
-            },
+            sink,
+            scene,
             sensor_names: meta.sensor_names.clone(),
             actuator_names: meta.actuator_names.clone(),
         })
@@ -568,7 +678,16 @@ impl TelemetryWriter {
             sensors: &r.sensors,
             actions: &r.actions,
         };
-        sink.put(Topic::Frames, tick, &frame)
+        sink.put(Topic::Frames, tick, &frame)?;
+        let scene = &mut self.scene;
+        sink.put_known(Topic::Transforms, tick, &scene.transforms(r))?;
+        if let Some(trail) = scene.trail(r) {
+            sink.put_known(Topic::Trail, tick, &trail)?;
+        }
+        if let Some(layout) = scene.changed_layout(tick) {
+            sink.put_known(Topic::Scene, tick, &layout)?;
+        }
+        Ok(())
     }
 
     /// Records the organism's memory health on `/organism` (the rig asks
@@ -597,6 +716,8 @@ impl TelemetryWriter {
     pub fn events(&mut self, events: &[Event]) -> Result<(), RecordError> {
         for e in events {
             self.sink.put(Topic::Events, e.tick, e)?;
+            self.sink
+                .put_known(Topic::Log, e.tick, &self.scene.log(e))?;
         }
         Ok(())
     }
@@ -628,6 +749,7 @@ impl Sink {
         u64::from(tick) * 1_000_000_000 / self.tick_hz
     }
 
+    /// Writes a message of a JSON channel.
     fn put<T: Serialize>(&mut self, topic: Topic, tick: u32, msg: &T) -> Result<(), RecordError> {
         self.buf.clear();
         serde_json::to_writer(&mut self.buf, msg).map_err(|source| RecordError::Json {
@@ -635,6 +757,29 @@ impl Sink {
             context: topic.name().into(),
             source,
         })?;
+        self.write(topic, tick)
+    }
+
+    /// Writes a message of a well-known (protobuf) channel.
+    fn put_known<T: Encode>(
+        &mut self,
+        topic: Topic,
+        tick: u32,
+        msg: &T,
+    ) -> Result<(), RecordError> {
+        self.buf.clear();
+        // A Vec grows as needed, so encoding into it cannot run short.
+        msg.encode(&mut self.buf)
+            .map_err(|e| RecordError::Protobuf {
+                path: self.path.clone(),
+                topic: topic.name(),
+                what: e.to_string(),
+            })?;
+        self.write(topic, tick)
+    }
+
+    /// Writes `buf` on `topic` at `tick`, and mirrors it.
+    fn write(&mut self, topic: Topic, tick: u32) -> Result<(), RecordError> {
         let i = topic as usize;
         let time = self.log_time_ns(tick);
         let header = MessageHeader {
@@ -644,6 +789,9 @@ impl Sink {
             publish_time: time,
         };
         self.sequences[i] = self.sequences[i].wrapping_add(1);
+        if let Some(mirror) = &mut self.mirror {
+            mirror.publish(i, time, &self.buf);
+        }
         self.writer
             .write_to_known_channel(&header, &self.buf)
             .map_err(|source| RecordError::Mcap {
@@ -705,9 +853,10 @@ fn parse_recording(mut input: impl Read, path: &Path) -> Result<Recording, Recor
                 let Some(topic) = Topic::ALL.into_iter().find(|t| t.name() == c.topic) else {
                     return Err(malformed(format!("unknown channel {:?}", c.topic)));
                 };
-                if c.message_encoding != "json" {
+                let expected = topic.message_encoding();
+                if c.message_encoding != expected {
                     return Err(malformed(format!(
-                        "channel {} has encoding {:?}, not json",
+                        "channel {} has encoding {:?}, not {expected}",
                         c.topic, c.message_encoding
                     )));
                 }

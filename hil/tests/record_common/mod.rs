@@ -6,9 +6,16 @@
 use std::path::PathBuf;
 
 use emergent_hil::record::RunMeta;
+use emergent_hil::record::scene::Scene;
 use emergent_hil::signals::{Event, EventKind, StationState, TickRecord, Truth};
+use emergent_twin::world::config::WorldConfig;
 
 pub const TICK_HZ: u32 = 20;
+
+/// The synthetic run's scene: the default world, nothing perturbed.
+pub fn scene() -> Scene {
+    Scene::new(&WorldConfig::default(), &[], TICK_HZ)
+}
 
 /// Metadata of the synthetic run.
 pub fn meta() -> RunMeta {
