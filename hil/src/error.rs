@@ -117,6 +117,14 @@ pub enum RigError {
         /// Why.
         source: crate::link::LinkError,
     },
+    /// The live view could not start (`rig run --live`).
+    #[error("live view on {addr}: {what}")]
+    Live {
+        /// The address asked for.
+        addr: String,
+        /// Why it did not start.
+        what: String,
+    },
 }
 
 impl RigError {
@@ -135,7 +143,7 @@ impl RigError {
             | Self::Shard(_)
             | Self::DefmtElf { .. }
             | Self::LinkBudget { .. } => exit::BAD_INPUT,
-            Self::Port { .. } | Self::BoardEmu(_) => exit::ENVIRONMENT,
+            Self::Port { .. } | Self::BoardEmu(_) | Self::Live { .. } => exit::ENVIRONMENT,
             Self::Link(e) if e.is_bad_input() => exit::BAD_INPUT,
             Self::Link(_) | Self::Record(_) | Self::Output { .. } => exit::ENVIRONMENT,
             Self::Sweep(e) => e.exit_code(),
@@ -156,6 +164,9 @@ impl RigError {
             ),
             Self::Input { .. } => Some("check the path; scenarios ship in scenarios/".into()),
             Self::Output { .. } => Some("choose a writable directory with --out".into()),
+            Self::Live { .. } => Some(
+                "another program may hold the port: pass another address, --live 127.0.0.1:8766".into(),
+            ),
             Self::Life { .. } => {
                 Some("delete the file to start a new life, or pass another --life".into())
             }

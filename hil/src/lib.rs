@@ -12,7 +12,7 @@
 //!   QEMU, a serial port); [`backend`]: choosing and opening one;
 //!   [`comparator`]: observer-side controllers in the firmware's place;
 //! - [`lockstep`]: the loop, with brownouts, boots and rescues; [`life`]:
-//!   life-state files;
+//!   life-state files; [`live`]: pacing and the live view (`--live`);
 //! - [`record`]: telemetry (MCAP), `summary.json`, `report.html`,
 //!   `junit.xml`; [`replay`];
 //! - [`sweep`]: `rig sweep` and `rig merge`, experiments over seeds,
@@ -40,6 +40,7 @@ pub mod flash;
 pub mod input_file;
 pub mod life;
 pub mod link;
+pub mod live;
 pub mod lockstep;
 pub mod peripherals;
 pub mod progress;

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use emergent_hil::body_adapter::{ACTUATORS, BodyAdapter, SENSORS};
 use emergent_hil::comparator::{Controller, comparator_link};
 use emergent_hil::link::{Boot, Link, LinkError};
-use emergent_hil::lockstep::{self, Outputs, RunOptions};
+use emergent_hil::lockstep::{self, Outputs, RunOptions, Watch};
 use emergent_hil::progress::Progress;
 use emergent_hil::record::Summary;
 use emergent_hil::scenario::{Scenario, scenario_stream_seed};
@@ -253,6 +253,7 @@ fn run(scenario: &Scenario, controller: Controller, seed: u64, name: &str) -> Su
         life: None,
         progress: Progress::Hidden,
         backend: "native".into(),
+        watch: Watch::default(),
     };
     let mut l = link(controller, seed);
     let outcome = lockstep::run(&s, &mut *l, &options).expect("runs");

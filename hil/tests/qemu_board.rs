@@ -25,7 +25,7 @@ use emergent_hil::link::native::{CAPACITY, NativeLink};
 use emergent_hil::link::qemu::QemuLink;
 use emergent_hil::link::serial::SerialOptions;
 use emergent_hil::link::{Boot, Link, LinkError, TickAnswer};
-use emergent_hil::lockstep::{self, Outputs, RunOptions};
+use emergent_hil::lockstep::{self, Outputs, RunOptions, Watch};
 use emergent_hil::progress::Progress;
 use emergent_hil::record::read_recording;
 use emergent_hil::scenario::Scenario;
@@ -217,6 +217,7 @@ fn run_recorded(
             life: None,
             progress: Progress::Hidden,
             backend: "qemu".into(),
+            watch: Watch::default(),
         },
     )
     .expect("the run completes");

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use emergent_hil::link::board_emu::BoardEmu;
 use emergent_hil::link::native::NativeLink;
 use emergent_hil::link::serial::{SerialLink, SerialOptions, SerialStats};
-use emergent_hil::lockstep::{self, Outputs, RunOptions};
+use emergent_hil::lockstep::{self, Outputs, RunOptions, Watch};
 use emergent_hil::progress::Progress;
 use emergent_hil::record::read_recording;
 use emergent_hil::scenario::Scenario;
@@ -56,6 +56,7 @@ fn options(dir: &Path, backend: &str) -> RunOptions {
         life: None,
         progress: Progress::Hidden,
         backend: backend.into(),
+        watch: Watch::default(),
     }
 }
 

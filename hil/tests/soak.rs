@@ -27,7 +27,7 @@ use emergent_hil::body_adapter::{ACTUATORS, SENSORS};
 use emergent_hil::link::Link;
 use emergent_hil::link::qemu::QemuLink;
 use emergent_hil::link::serial::SerialOptions;
-use emergent_hil::lockstep::{self, Outputs, RunOptions};
+use emergent_hil::lockstep::{self, Outputs, RunOptions, Watch};
 use emergent_hil::progress::Progress;
 use emergent_hil::scenario::Scenario;
 use emergent_hil::sweep::plan::set_path;
@@ -130,6 +130,7 @@ fn three_days_of_life_grow_neither_the_heap_nor_the_work_per_tick() {
                 life: Some(life.clone()),
                 progress: Progress::Hidden,
                 backend: "native".into(),
+                watch: Watch::default(),
             },
         )
         .expect("a soak run");

@@ -49,6 +49,12 @@ pub enum Command {
         /// The ELF the board on `serial:PORT` runs, to decode its defmt log lines [default: the ESP32-C3 release image `rig flash` writes, if built].
         #[arg(long = "defmt-elf")]
         defmt_elf: Option<PathBuf>,
+        /// Serve the run live over the Foxglove WebSocket protocol (open it in Foxglove with docs/foxglove-layout.json); on loopback unless another address is named.
+        #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:8765")]
+        live: Option<std::net::SocketAddr>,
+        /// Simulated seconds per wall second: a factor (1, 10, 0.5) or `max` [default: 1 with --live, else max].
+        #[arg(long)]
+        speed: Option<crate::live::Speed>,
     },
     /// Validate a scenario without running it.
     Check {

@@ -18,7 +18,7 @@ use crate::backend::{self, Backend, DEFAULT_BAUD};
 use crate::error::{RigError, report_error};
 use crate::exit;
 use crate::link::board_emu;
-use crate::lockstep::{self, Outputs, RunOptions};
+use crate::lockstep::{self, Outputs, RunOptions, Watch};
 use crate::progress::{self, Progress};
 use crate::scenario::Scenario;
 use args::{Args, Command, DockEnvelopeArgs, LifeCommand};
@@ -69,6 +69,8 @@ fn dispatch(command: Command, out: &mut Stdout) -> Result<u8, RigError> {
             quiet,
             backend,
             defmt_elf,
+            live,
+            speed,
         } => run(
             out,
             &scenario,
@@ -80,6 +82,7 @@ fn dispatch(command: Command, out: &mut Stdout) -> Result<u8, RigError> {
                 progress: progress_wanted(quiet),
                 backend,
                 defmt_elf,
+                watch: Watch { speed, live },
             },
         ),
         Command::BoardEmu { port } => board_emu(out, port.as_deref()),
@@ -180,6 +183,7 @@ struct RunChoices {
     progress: bool,
     backend: String,
     defmt_elf: Option<PathBuf>,
+    watch: Watch,
 }
 
 /// `rig run`.
@@ -206,6 +210,7 @@ fn run(out: &mut Stdout, path: &Path, choices: RunChoices) -> Result<u8, RigErro
                 Progress::Hidden
             },
             backend: backend.label(),
+            watch: choices.watch,
         },
     )?;
     let s = &outcome.summary;

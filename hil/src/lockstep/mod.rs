@@ -45,11 +45,11 @@ use crate::error::RigError;
 use crate::life::StartingLife;
 use crate::link::serial::SerialStats;
 use crate::link::{Boot, Introspection, Link, LinkError};
-use crate::scenario::{RescuePolicy, Scenario, scenario_stream_seed};
+use crate::scenario::{Perturbation, RescuePolicy, Scenario, scenario_stream_seed};
 use crate::signals::{Event, EventKind, MemoryFigures, StationState, TickRecord, Truth};
 use perturbations::{Schedule, apply, describe};
 use power::Power;
-pub use run::{Outputs, RunOptions, RunOutcome, check, run};
+pub use run::{Outputs, RunOptions, RunOutcome, Watch, check, run};
 
 /// Force on the robot's front shell above which a touch is a collision,
 /// newtons: the default bumper switch's closing force, so a collision is
@@ -98,7 +98,7 @@ pub struct Lockstep<'a> {
     schema: BodySchema<SENSORS, ACTUATORS>,
     world: World,
     adapter: BodyAdapter,
-    perturbations: Schedule<'a>,
+    perturbations: Schedule,
     power: Power,
     edges: Edges,
     /// The next tick's number.
@@ -297,6 +297,19 @@ impl<'a> Lockstep<'a> {
     fn link_failure(&mut self, e: LinkError) -> RigError {
         self.link_failed = true;
         RigError::Link(e)
+    }
+
+    /// The next tick's time, simulated seconds: where a perturbation added
+    /// now takes effect.
+    pub fn next_tick_s(&self) -> f64 {
+        f64::from(self.next_tick) / f64::from(self.scenario.run.tick_hz)
+    }
+
+    /// Schedules `p` as if the scenario had it (last among those due at
+    /// the same time); one at [`Lockstep::next_tick_s`] applies at the next
+    /// tick's start, as a replay of the scenario written with it would.
+    pub fn schedule(&mut self, p: Perturbation) {
+        self.perturbations.add(p);
     }
 
     /// Applies the perturbations due by `sim_s`.

@@ -12,26 +12,33 @@ use crate::body_adapter::{ACTUATORS, BodyAdapter, SENSORS};
 use crate::error::RigError;
 use crate::scenario::{Perturbation, PerturbationAction};
 
-/// The scenario's perturbations not yet applied, in time order.
-pub(super) struct Schedule<'a> {
-    pending: &'a [Perturbation],
+/// The scenario's perturbations (and any added during the run) not yet
+/// applied, in time order.
+pub(super) struct Schedule {
+    /// Pending, the next one last.
+    pending: Vec<Perturbation>,
 }
 
-impl<'a> Schedule<'a> {
-    pub(super) fn new(perturbations: &'a [Perturbation]) -> Self {
+impl Schedule {
+    pub(super) fn new(perturbations: &[Perturbation]) -> Self {
         Self {
-            pending: perturbations,
+            pending: perturbations.iter().rev().cloned().collect(),
         }
     }
 
     /// The next perturbation due by `sim_s`, taken off the schedule.
-    pub(super) fn due(&mut self, sim_s: f64) -> Option<&'a Perturbation> {
-        let (first, rest) = self.pending.split_first()?;
-        if first.at_s > sim_s {
+    pub(super) fn due(&mut self, sim_s: f64) -> Option<Perturbation> {
+        if self.pending.last()?.at_s > sim_s {
             return None;
         }
-        self.pending = rest;
-        Some(first)
+        self.pending.pop()
+    }
+
+    /// Adds `p`, after those due at or before it.
+    pub(super) fn add(&mut self, p: Perturbation) {
+        let mut ahead: Vec<Perturbation> = self.pending.drain(..).rev().collect();
+        crate::scenario::perturbation::insert_in_order(&mut ahead, p);
+        self.pending = ahead.into_iter().rev().collect();
     }
 }
 

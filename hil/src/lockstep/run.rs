@@ -6,6 +6,7 @@
 //! that fails mid-run still leaves all four outputs, complete up to the
 //! last tick done, and the run then returns the link's error.
 
+use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -19,8 +20,10 @@ use crate::error::RigError;
 use crate::expectation::Checker;
 use crate::life::StartingLife;
 use crate::link::Link;
+use crate::live::{Pace, Speed};
 use crate::progress::{Progress, RunProgress};
 use crate::record::scene::Scene;
+use crate::record::telemetry::Mirror;
 use crate::record::{
     self, ExpectationResult, ReportBuilder, RunMeta, Summary, SummaryBuilder, TelemetryWriter,
 };
@@ -49,6 +52,17 @@ pub struct RunOptions {
     pub progress: Progress,
     /// Where the firmware runs, as the summary names it (`native`, `qemu` ...).
     pub backend: String,
+    /// How the run can be watched while it goes.
+    pub watch: Watch,
+}
+
+/// Watching a run as it goes: its pace, and the live view.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Watch {
+    /// Simulated seconds per wall second; `None` as fast as it goes.
+    pub speed: Option<Speed>,
+    /// Serve the run over the Foxglove WebSocket protocol on this address.
+    pub live: Option<SocketAddr>,
 }
 
 /// What a run produced.
@@ -74,6 +88,7 @@ impl Observers {
         schema: &BodySchema<SENSORS, ACTUATORS>,
         options: &RunOptions,
         life: Option<&StartingLife>,
+        mirror: Option<Box<dyn Mirror>>,
     ) -> Result<Self, RigError> {
         let run = &scenario.run;
         let telemetry = match options.outputs {
@@ -97,7 +112,7 @@ impl Observers {
                     &options.out_dir.join("telemetry.mcap"),
                     &meta,
                     Scene::new(&scenario.world, &scenario.perturbations, run.tick_hz),
-                    None,
+                    mirror,
                 )?)
             }
             Outputs::SummaryOnly => None,
@@ -114,6 +129,13 @@ impl Observers {
             ),
             checker: Checker::new(&scenario.expectations, &scenario.signal_names()),
         })
+    }
+
+    /// Takes a perturbation added during the run into the recording.
+    fn schedule(&mut self, p: &crate::scenario::Perturbation) {
+        if let Some(telemetry) = &mut self.telemetry {
+            telemetry.schedule(p.clone());
+        }
     }
 
     fn observe(&mut self, tick: &Tick<'_>) -> Result<(), RigError> {
@@ -238,15 +260,39 @@ pub fn run(
         None => None,
     };
     let mut lockstep = Lockstep::new(scenario, link, life.as_ref())?;
-    let mut observers = Observers::new(scenario, lockstep.schema(), options, life.as_ref())?;
+    let mut served = (options.watch.live)
+        .map(|addr| crate::live::serve(scenario, addr))
+        .transpose()?;
+    let mirror = served.as_mut().and_then(|s| s.mirror.take());
+    let mut observers =
+        Observers::new(scenario, lockstep.schema(), options, life.as_ref(), mirror)?;
 
     let total_ticks = (scenario.run.duration_s * f64::from(scenario.run.tick_hz)).round() as u64;
     let mut progress = RunProgress::start(&options.progress, total_ticks);
     let wall = Instant::now();
+    let speed = match (options.watch.speed, &served) {
+        (Some(speed), _) => speed,
+        // Someone is watching: real time, unless asked otherwise.
+        (None, Some(_)) => Speed::Times(1.0),
+        (None, None) => Speed::Max,
+    };
+    let mut pace = Pace::new(speed, scenario.run.tick_hz);
     // A link that fails mid-run ends the loop; the ticks done are still
     // recorded in full before the error is returned.
     let mut link_failure = None;
-    for _ in 0..total_ticks {
+    for tick in 0..total_ticks {
+        let tick = u32::try_from(tick).unwrap_or(u32::MAX);
+        if let Some(session) = served.as_mut().map(|s| &mut s.session) {
+            let held = session.before_tick(lockstep.next_tick_s());
+            for p in held.taken {
+                observers.schedule(&p);
+                lockstep.schedule(p);
+            }
+            if held.was_paused {
+                pace.restart(tick);
+            }
+        }
+        pace.wait(tick);
         match lockstep.tick() {
             Ok(tick) => {
                 observers.observe(&tick)?;
@@ -269,6 +315,9 @@ pub fn run(
         })?;
     }
     let outcome = observers.finish(scenario, options, &end, wall.elapsed().as_secs_f64())?;
+    if let Some(served) = &served {
+        served.session.write(&options.out_dir)?;
+    }
     match link_failure {
         Some(e) => Err(RigError::Link(e)),
         None => Ok(outcome),

@@ -98,6 +98,11 @@ impl Scene {
         }
     }
 
+    /// Takes `p`, added during the run, into account like the scenario's own.
+    pub fn schedule(&mut self, p: Perturbation) {
+        crate::scenario::perturbation::insert_in_order(&mut self.perturbations, p);
+    }
+
     /// The layout again, if a perturbation due by `tick` changed it.
     pub fn changed_layout(&mut self, tick: u32) -> Option<SceneUpdate> {
         let now_s = f64::from(tick) / f64::from(self.tick_hz);

@@ -690,6 +690,11 @@ impl TelemetryWriter {
         Ok(())
     }
 
+    /// Takes a perturbation added during the run into the scene's layout.
+    pub fn schedule(&mut self, p: crate::scenario::Perturbation) {
+        self.scene.schedule(p);
+    }
+
     /// Records the organism's memory health on `/organism` (the rig asks
     /// for it about once a simulated second).
     pub fn memory(&mut self, tick: u32, sim_s: f64, m: &MemoryFigures) -> Result<(), RecordError> {

@@ -99,6 +99,14 @@ pub enum PerturbationAction {
     },
 }
 
+/// Puts `p` into `list` (sorted by `at_s`) after every entry due at or
+/// before it: where a resolved scenario would have it, had it been written
+/// last in the file.
+pub fn insert_in_order(list: &mut Vec<Perturbation>, p: Perturbation) {
+    let at = list.partition_point(|q| q.at_s <= p.at_s);
+    list.insert(at, p);
+}
+
 /// Action names, for messages.
 const ACTIONS: [&str; 9] = [
     "move_robot",

@@ -20,7 +20,7 @@ use crate::backend::native_link;
 use crate::body_adapter::{ACTUATORS, SENSORS};
 use crate::error::RigError;
 use crate::life::StartingLife;
-use crate::lockstep::{self, Outputs, RunOptions};
+use crate::lockstep::{self, Outputs, RunOptions, Watch};
 use crate::progress::Progress;
 use crate::record::{Summary, read_recording};
 use crate::scenario::Scenario;
@@ -244,6 +244,7 @@ fn run_with_after_life(
             life: keep_life.then(|| life.clone()),
             progress: Progress::Shared(bar.clone()),
             backend: "native".into(),
+            watch: Watch::default(),
         },
     )?;
     let probe = match &sweep.history {
@@ -319,6 +320,7 @@ fn run_after_life(
             life: copy,
             progress: Progress::Shared(bar.clone()),
             backend: "native".into(),
+            watch: Watch::default(),
         },
     )?;
     Ok(outcome.summary)
