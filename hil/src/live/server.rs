@@ -112,9 +112,12 @@ struct Publisher {
 /// Topics whose last message a late subscriber is sent.
 const LATCHED: [&str; 1] = ["/scene"];
 
-/// The last message of each [`LATCHED`] topic: its channel, bytes and time.
+/// The last message of each [`LATCHED`] topic.
 #[derive(Default)]
-struct Latched(Mutex<Vec<(Arc<RawChannel>, Vec<u8>, u64)>>);
+struct Latched(Mutex<Vec<LastMessage>>);
+
+/// A channel's last message: the channel, the bytes, the virtual time.
+type LastMessage = (Arc<RawChannel>, Vec<u8>, u64);
 
 impl ServerListener for Latched {
     fn on_subscribe(&self, client: Client, channel: ChannelView) {
