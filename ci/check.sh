@@ -8,6 +8,9 @@ cargo fmt --all -- --check
 echo "::: clippy"
 cargo clippy --workspace --all-targets -- -D warnings
 
+echo "::: the rig without its live view (the \`live\` feature off still builds)"
+cargo clippy -p emergent-hil --no-default-features --all-targets -- -D warnings
+
 echo "::: API docs (broken links and stale argument names are errors)"
 RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --workspace
 

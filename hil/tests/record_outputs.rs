@@ -389,3 +389,48 @@ fn the_mcap_draws_in_foxglove_with_well_known_schemas() {
     let seconds = (TICKS / TICK_HZ - 1) as usize;
     assert_eq!(trail_points, seconds * (TICK_HZ as usize + 1));
 }
+
+#[test]
+fn the_shipped_foxglove_layout_names_only_what_a_recording_has() {
+    let dir = scratch("layout");
+    write_all(&dir, 60);
+    let bytes = std::fs::read(dir.join("run.mcap")).expect("read");
+    let summary = mcap::Summary::read(&bytes)
+        .expect("summary")
+        .expect("present");
+    // Topic → its JSON schema's fields (empty for protobuf channels).
+    let channels: BTreeMap<String, Vec<String>> = summary
+        .channels
+        .values()
+        .map(|c| {
+            let schema = c.schema.as_ref().expect("schema");
+            let fields = serde_json::from_slice::<serde_json::Value>(&schema.data)
+                .ok()
+                .and_then(|d| d["properties"].as_object().map(|p| p.keys().cloned().collect()))
+                .unwrap_or_default();
+            (c.topic.clone(), fields)
+        })
+        .collect();
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/foxglove-layout.json");
+    let layout: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).expect("layout")).expect("json");
+    let mut named = 0;
+    for (id, panel) in layout["configById"].as_object().expect("panels") {
+        for topic in panel["topics"].as_object().into_iter().flat_map(|t| t.keys()) {
+            assert!(channels.contains_key(topic), "{id}: no channel {topic}");
+            named += 1;
+        }
+        if let Some(topic) = panel["topicToRender"].as_str() {
+            assert!(channels.contains_key(topic), "{id}: no channel {topic}");
+            named += 1;
+        }
+        for p in panel["paths"].as_array().into_iter().flatten() {
+            let value = p["value"].as_str().expect("a path");
+            let (topic, field) = value.split_once('.').expect("topic.field");
+            let fields = channels.get(topic).unwrap_or_else(|| panic!("{id}: no channel {topic}"));
+            assert!(fields.iter().any(|f| f == field), "{id}: {topic} has no {field}");
+            named += 1;
+        }
+    }
+    assert!(named >= 8, "the layout names {named} topics and fields");
+}
