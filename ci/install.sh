@@ -14,12 +14,20 @@ command -v socat >/dev/null || need+=(socat)
 lean=()
 command -v sbatch >/dev/null && command -v slurmctld >/dev/null && command -v slurmd >/dev/null || lean+=(slurm-wlm)
 command -v munged >/dev/null || lean+=(munge)
+# Headless Chromium for hil/tests/report_in_browser.rs, without what it
+# recommends for a desktop (the setuid sandbox, which the test turns off,
+# Mesa, UPower, a notification daemon).
+command -v chromium >/dev/null || lean+=(chromium)
 if [ $((${#need[@]} + ${#lean[@]})) -gt 0 ]; then
   export DEBIAN_FRONTEND=noninteractive
   apt-get update -qq
   [ ${#need[@]} -eq 0 ] || apt-get install -y -qq "${need[@]}"
   [ ${#lean[@]} -eq 0 ] || apt-get install -y -qq --no-install-recommends "${lean[@]}"
 fi
+# The lean Chromium must still load a page headless, as the test runs it.
+dom=$(chromium --headless --no-sandbox --disable-gpu --user-data-dir="$(mktemp -d)" \
+  --dump-dom 'data:text/html,<p>headless-ok</p>' 2>/dev/null) || true
+[[ $dom == *headless-ok* ]] || { echo "ci/install.sh: chromium does not run headless" >&2; exit 1; }
 
 # espflash turns the ESP32-C3 ELF into a flashable image (ci/esp32c3-image.sh)
 # and flashes boards (`rig flash`). Pinned to the release of esp-hal 1.2's

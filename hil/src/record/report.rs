@@ -10,10 +10,19 @@
 //! events, the [`Summary`] and the world's layout.
 //!
 //! Invariants:
-//! - bounded memory and page size whatever the run length: ticks are
-//!   decimated online into at most [`BUCKETS`] buckets that keep each
-//!   series' minimum and maximum, so spikes survive and every series has at
-//!   most `2 * BUCKETS` points;
+//! - the time series take bounded memory and page size whatever the run
+//!   length: ticks are decimated online into at most [`BUCKETS`] buckets
+//!   that keep each series' minimum and maximum, so spikes survive and every
+//!   series has at most `2 * BUCKETS` points;
+//! - the trajectory is drawn at full rate: every tick's position, except
+//!   those that moved less than [`MIN_STEP_M`] from the last one kept
+//!   (memory) or land on the same whole pixel as the point before it (the
+//!   page; SVG coordinates are whole pixels, so that drops nothing drawn).
+//!   It grows with the distance travelled, not the time spent still: a
+//!   point (about eight bytes of page) per pixel of path, at most one per
+//!   tick. A two-hour `first-life` (325 m travelled) draws 53,500 points
+//!   and its page is 0.65 MB (0.27 MB with one vertex per bucket); any
+//!   two hours at 20 Hz stay under 1.5 MB;
 //! - self-contained: inline SVG and CSS, no scripts, no external assets;
 //! - the page parses as XML (XHTML-compatible markup, all text escaped).
 
@@ -30,6 +39,15 @@ use crate::signals::{Event, EventKind, TickRecord, VARIABLES};
 
 /// Buckets per run. Each plotted series then has at most twice as many points.
 pub const BUCKETS: usize = 1000;
+
+/// Moves shorter than this are not kept for the trajectory: an eighth of a
+/// pixel on first-life's 3 m room, under a pixel on any room of a metre or
+/// more; it only spares memory while the robot stands still.
+pub const MIN_STEP_M: f32 = 0.0005;
+
+/// The trajectory is this many polylines, one per slice of the run's time,
+/// each in its own colour.
+const TRAJECTORY_BANDS: usize = 100;
 
 /// Series kept per bucket: soc, battery_v, charge_current_a, fuzz, then the
 /// seven physiology variables and the seven drives.
@@ -48,8 +66,6 @@ struct Bucket {
     last_s: f64,
     min: [f32; SERIES],
     max: [f32; SERIES],
-    /// Pose at the bucket's first tick: the trajectory's vertices.
-    xy_m: (f32, f32),
     contact: bool,
     brownouts: u32,
     rescues: u32,
@@ -63,9 +79,6 @@ impl Merge for Bucket {
             self.min[i] = self.min[i].min(later.min[i]);
             self.max[i] = self.max[i].max(later.max[i]);
         }
-        if !(self.xy_m.0.is_finite() && self.xy_m.1.is_finite()) {
-            self.xy_m = later.xy_m;
-        }
         self.contact |= later.contact;
         self.brownouts += later.brownouts;
         self.rescues += later.rescues;
@@ -76,6 +89,9 @@ impl Merge for Bucket {
 #[derive(Clone, Debug)]
 pub struct ReportBuilder {
     buckets: Decimator<Bucket>,
+    /// The trajectory: simulated seconds and true position (m) of every
+    /// tick that moved at least [`MIN_STEP_M`] from the last one kept.
+    path: Vec<(f64, f32, f32)>,
 }
 
 impl Default for ReportBuilder {
@@ -90,6 +106,7 @@ impl ReportBuilder {
     pub fn new() -> Self {
         Self {
             buckets: Decimator::new(BUCKETS),
+            path: Vec::new(),
         }
     }
 
@@ -110,11 +127,18 @@ impl ReportBuilder {
             last_s: sim_s,
             min: v,
             max: v,
-            xy_m: (t.x_m, t.y_m),
             contact: t.contact,
             brownouts: count(|k| matches!(k, EventKind::Brownout)),
             rescues: count(|k| matches!(k, EventKind::Rescue { .. })),
         });
+        let (x, y) = (t.x_m, t.y_m);
+        let moved = self
+            .path
+            .last()
+            .is_none_or(|&(_, px, py)| (x - px).hypot(y - py) >= MIN_STEP_M);
+        if x.is_finite() && y.is_finite() && moved {
+            self.path.push((sim_s, x, y));
+        }
     }
 
     /// Writes the page to `path`.
@@ -247,7 +271,7 @@ impl ReportBuilder {
 
         html.push_str("<h2>Trajectory</h2>\n");
         html.push_str(&strip_xml_decl(
-            map_svg(&buckets, world).map_err(|e| ("map", e))?,
+            map_svg(&self.path, world).map_err(|e| ("map", e))?,
         ));
         html.push_str(
             "\n<p class=\"note\">True pose, dark (start) to yellow (end); caretaker moves \
@@ -614,7 +638,8 @@ fn obstacle_outline(shape: &ObstacleShape, pose: &PlanarPose) -> Vec<(f64, f64)>
     }
 }
 
-fn map_svg(buckets: &[&Bucket], world: &WorldConfig) -> Result<String, String> {
+/// The arena map with the trajectory `path` (seconds, x, y) over it.
+fn map_svg(path: &[(f64, f32, f32)], world: &WorldConfig) -> Result<String, String> {
     let finite = |v: f32, fallback: f64| {
         let v = f64::from(v);
         if v.is_finite() && v > 0.0 {
@@ -681,27 +706,113 @@ fn map_svg(buckets: &[&Bucket], world: &WorldConfig) -> Result<String, String> {
             .draw_series(DashedLineSeries::new(axis, 6, 4, dock.stroke_width(1)))
             .map_err(|x| e(&x))?;
 
-        let points: Vec<(f64, f64)> = buckets
-            .iter()
-            .map(|b| (f64::from(b.xy_m.0), f64::from(b.xy_m.1)))
-            .filter(|(x, y)| x.is_finite() && y.is_finite())
-            .collect();
-        let n = points.len().max(2) as f64 - 1.0;
-        chart
-            .draw_series(points.windows(2).enumerate().map(|(i, w)| {
-                let c = viridis(i as f64 / n);
-                PathElement::new(vec![w[0], w[1]], c.stroke_width(2))
-            }))
-            .map_err(|x| e(&x))?;
-        if let (Some(first), Some(last)) = (points.first(), points.last()) {
+        // Each point with its colour band, those on the pixel of the point
+        // before left out.
+        let t_end = path.last().map_or(0.0, |p| p.0).max(f64::MIN_POSITIVE);
+        let mut points: Vec<(usize, (f64, f64))> = Vec::with_capacity(path.len());
+        let mut last_pixel = None;
+        for &(t, x, y) in path {
+            let p = (f64::from(x), f64::from(y));
+            let pixel = Some(chart.backend_coord(&p));
+            if pixel != last_pixel {
+                last_pixel = pixel;
+                let band = (t / t_end * TRAJECTORY_BANDS as f64) as usize;
+                points.push((band.min(TRAJECTORY_BANDS - 1), p));
+            }
+        }
+        // One polyline per band, each starting where the one before ended.
+        let mut joint = None;
+        for band in points.chunk_by(|a, b| a.0 == b.0) {
+            let c = viridis(band[0].0 as f64 / (TRAJECTORY_BANDS - 1) as f64);
+            let line: Vec<(f64, f64)> = joint.into_iter().chain(band.iter().map(|p| p.1)).collect();
+            joint = line.last().copied();
+            chart
+                .draw_series(std::iter::once(PathElement::new(line, c.stroke_width(2))))
+                .map_err(|x| e(&x))?;
+        }
+        if let (Some(&(_, first)), Some(&(_, last))) = (points.first(), points.last()) {
             chart
                 .draw_series([
-                    Circle::new(*first, 5, viridis(0.0).filled()),
-                    Circle::new(*last, 5, viridis(1.0).filled()),
+                    Circle::new(first, 5, viridis(0.0).filled()),
+                    Circle::new(last, 5, viridis(1.0).filled()),
                 ])
                 .map_err(|x| e(&x))?;
         }
         root.present().map_err(|x| e(&x))?;
     }
     Ok(svg)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::record::SummaryBuilder;
+    use crate::signals::{StationState, Truth};
+
+    fn tick(i: u32, (x_m, y_m): (f32, f32)) -> TickRecord {
+        TickRecord {
+            tick: i,
+            sim_s: f64::from(i) / 20.0,
+            sensors: vec![],
+            actions: vec![],
+            physiology: [0.5; VARIABLES.len()],
+            drives: [0.1; VARIABLES.len()],
+            fuzz: 0.0,
+            truth: Truth {
+                x_m,
+                y_m,
+                yaw_deg: 0.0,
+                soc: 0.8,
+                contact: false,
+                pin_compression_m: [0.0; 2],
+                pin_force_n: [0.0; 2],
+                charge_current_a: 0.0,
+                battery_v: 3.9,
+                station_state: StationState::Idle,
+                powered: true,
+                dock_distance_m: 1.0,
+            },
+        }
+    }
+
+    /// Points of the map's trajectory polylines (the only ones two pixels
+    /// wide), each band's joint with the band before counted once.
+    fn trajectory_points(html: &str) -> usize {
+        let map = &html[html.find("<svg").expect("a map")..html.find("</svg>").expect("ends")];
+        let lines: Vec<usize> = map
+            .split("<polyline")
+            .skip(1)
+            .filter(|l| l.contains("stroke-width=\"2\""))
+            .map(|l| {
+                let points = l.split("points=\"").nth(1).expect("points");
+                points[..points.find('"').expect("quoted")]
+                    .split_whitespace()
+                    .count()
+            })
+            .collect();
+        lines.iter().sum::<usize>() - lines.len().saturating_sub(1)
+    }
+
+    #[test]
+    fn the_trajectory_keeps_every_moving_tick_and_drops_standing_still() {
+        let mut report = ReportBuilder::new();
+        // Four laps of a 1 m circle at 1 cm a tick, 2.4 pixels on the
+        // default 3 m room's map: 2,500 ticks, more than the buckets.
+        let moving = 2500;
+        for i in 0..moving {
+            let a = i as f32 * 0.01;
+            report.observe(&tick(i, (a.cos(), a.sin())), &[]);
+        }
+        // Then 500 ticks standing still with 0.1 mm of jitter.
+        let a = (moving - 1) as f32 * 0.01;
+        for i in moving..moving + 500 {
+            let jitter = if i % 2 == 0 { 1e-4 } else { 0.0 };
+            report.observe(&tick(i, (a.cos() + jitter, a.sin())), &[]);
+        }
+        let summary = SummaryBuilder::new("circle", 1, 20, (3.0, 3.0)).finish(1.0, 0, 0, vec![]);
+        let html = report
+            .render(&summary, &WorldConfig::default())
+            .expect("renders");
+        assert_eq!(trajectory_points(&html), moving as usize);
+    }
 }
