@@ -6,7 +6,7 @@ use common::{SUBSTEPS_PER_TICK, approach_pose, config_at, drive, drive_straight,
 use emergent_station::StationState;
 use emergent_twin::world::config::Fidelity;
 use emergent_twin::world::dock_outline::docked_pose;
-use emergent_twin::world::{PlanarPose, WorldConfig};
+use emergent_twin::world::{GroundTruth, PlanarPose, WorldConfig};
 
 /// The default world at each fidelity: the fast model must keep the dock's
 /// mechanics (README, "Fidelity").
@@ -91,6 +91,15 @@ fn a_docked_robot_stays_on_the_pins_when_its_motors_stop() {
     }
 }
 
+/// Whether the robot is on the pins as a seat must hold it: the circuit
+/// closed and both pins in their working force band.
+fn seated(t: &GroundTruth) -> bool {
+    let pins = WorldConfig::default().dock.pins;
+    let band_n = pins.preload_n + pins.stiffness_n_per_m * pins.min_contact_compression_m
+        ..=pins.preload_n + pins.stiffness_n_per_m * pins.travel_m;
+    t.circuit_closed && t.pins.iter().all(|p| band_n.contains(&p.force_n))
+}
+
 #[test]
 fn a_seated_robot_with_its_motors_off_stays_on_the_pins_for_ten_minutes_and_charges() {
     // Law: static equilibrium in a potential well: at the seat the magnet's pull
@@ -101,12 +110,15 @@ fn a_seated_robot_with_its_motors_off_stays_on_the_pins_for_ten_minutes_and_char
     // holds the same at 120 Hz as at 240 Hz. Seated by hand (as a caretaker does)
     // or driven in off-axis and stopped with a yaw, the robot rests there with
     // the circuit closed and both pins in their working force band, and feeds.
-    let pins = WorldConfig::default().dock.pins;
-    let band_n = pins.preload_n + pins.stiffness_n_per_m * pins.min_contact_compression_m
-        ..=pins.preload_n + pins.stiffness_n_per_m * pins.travel_m;
     let runs = configs().into_iter().flat_map(|cfg| {
-        [(240.0f32, "by hand"), (120.0, "by hand"), (240.0, "driven")]
-            .map(|(hz, how)| (cfg.clone(), hz, how))
+        let lowest = cfg.physics.fidelity.min_seated_physics_hz();
+        [
+            (240.0f32, "by hand"),
+            (120.0, "by hand"),
+            (lowest, "by hand"),
+            (240.0, "driven"),
+        ]
+        .map(|(hz, how)| (cfg.clone(), hz, how))
     });
     for (mut cfg, hz, how) in runs {
         cfg.physics.physics_hz = hz;
@@ -131,9 +143,8 @@ fn a_seated_robot_with_its_motors_off_stays_on_the_pins_for_ten_minutes_and_char
         for i in 0..substeps {
             let _ = w.step(1);
             let t = w.ground_truth();
-            let held = t.circuit_closed && t.pins.iter().all(|p| band_n.contains(&p.force_n));
             assert!(
-                held,
+                seated(&t),
                 "{how} at {hz} Hz: contact lost after {:.2} s at {:?} yaw {:.1}°: {:?}",
                 (i + 1) as f32 / hz,
                 t.dock_frame_position_m,
@@ -153,6 +164,27 @@ fn a_seated_robot_with_its_motors_off_stays_on_the_pins_for_ten_minutes_and_char
             start.soc,
             end.soc
         );
+    }
+}
+
+#[test]
+fn below_its_lowest_seated_rate_a_seated_robot_loses_the_pins() {
+    // The other side of `min_seated_physics_hz`, which `rig check` enforces:
+    // 20 Hz lower, the spring and magnet forces over one long substep
+    // overshoot, and the seat does not hold even a tenth of a second.
+    for mut cfg in configs() {
+        let hz = cfg.physics.fidelity.min_seated_physics_hz() - 20.0;
+        cfg.physics.physics_hz = hz;
+        let mut w = world(cfg.clone(), 11);
+        if let Err(e) = w.teleport_robot(on_axis(&cfg, 0.0, 0.0)) {
+            panic!("{e}");
+        }
+        drive(&mut w, 0.0, 0.0);
+        let held = (0..(hz * 0.1).ceil() as u32).all(|_| {
+            let _ = w.step(1);
+            seated(&w.ground_truth())
+        });
+        assert!(!held, "{:?} at {hz} Hz held the seat", cfg.physics.fidelity);
     }
 }
 

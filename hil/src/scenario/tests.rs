@@ -117,6 +117,27 @@ fn a_physics_rate_must_be_a_whole_number_of_substeps() {
 }
 
 #[test]
+fn a_physics_rate_too_slow_to_hold_a_seated_robot_is_refused_with_the_reason() {
+    let e = error(&with("physics_hz = 60\n"));
+    assert!(
+        e.to_string().contains(
+            "run.physics_hz: 60 Hz is below 80 Hz, the lowest rate at which the Reference model \
+             keeps a seated robot on the pins"
+        ),
+        "{e}"
+    );
+    assert_eq!(
+        e.hint(),
+        Some("use run.physics_hz = 80 or more (a multiple of tick_hz)")
+    );
+    // The fast model holds the seat at 60 Hz, and at 80 so does the reference.
+    parse(&with(
+        "physics_hz = 60\n[world.physics]\nfidelity = \"fast\"\n",
+    ));
+    parse(&with("physics_hz = 80\n"));
+}
+
+#[test]
 fn seed_and_duration_are_required() {
     let e = error("[run]\nduration_s = 5\n");
     assert_eq!(e.to_string(), "scenarios/x.toml:1:1: run.seed: missing");

@@ -68,6 +68,21 @@ pub(crate) fn resolve(
             .with_hint("set the physics rate once, as run.physics_hz, and remove this key"));
     }
     world.physics.physics_hz = run.physics_hz as f32;
+    let floor = world.physics.fidelity.min_seated_physics_hz();
+    if world.physics.physics_hz < floor {
+        return Err(doc
+            .error(
+                &[Seg::Key("run"), Seg::Key("physics_hz")],
+                format!(
+                    "{} Hz is below {floor} Hz, the lowest rate at which the {:?} model keeps a \
+                     seated robot on the pins (below it they leave their working force band within 0.1 s)",
+                    run.physics_hz, world.physics.fidelity
+                ),
+            )
+            .with_hint(format!(
+                "use run.physics_hz = {floor} or more (a multiple of tick_hz)"
+            )));
+    }
     if let Err(e) = world.validate() {
         let path = match &e {
             ConfigError::Invalid { key, .. } => world_path(key),

@@ -33,6 +33,20 @@ pub enum Fidelity {
     Fast,
 }
 
+impl Fidelity {
+    /// The lowest physics rate at which a robot seated on the dock with its
+    /// motors off keeps contact (its ten-minute test, `tests/docking.rs`);
+    /// one step of 20 Hz lower, the pins leave their working force band
+    /// within 0.1 s (tested too).
+    /// The reference holds from 80 Hz, the fast model from 40 Hz.
+    pub const fn min_seated_physics_hz(self) -> f32 {
+        match self {
+            Fidelity::Reference => 80.0,
+            Fidelity::Fast => 40.0,
+        }
+    }
+}
+
 impl Default for PhysicsConfig {
     fn default() -> Self {
         Self {
