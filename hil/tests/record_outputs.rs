@@ -406,7 +406,11 @@ fn the_shipped_foxglove_layout_names_only_what_a_recording_has() {
             let schema = c.schema.as_ref().expect("schema");
             let fields = serde_json::from_slice::<serde_json::Value>(&schema.data)
                 .ok()
-                .and_then(|d| d["properties"].as_object().map(|p| p.keys().cloned().collect()))
+                .and_then(|d| {
+                    d["properties"]
+                        .as_object()
+                        .map(|p| p.keys().cloned().collect())
+                })
                 .unwrap_or_default();
             (c.topic.clone(), fields)
         })
@@ -416,7 +420,11 @@ fn the_shipped_foxglove_layout_names_only_what_a_recording_has() {
         serde_json::from_str(&std::fs::read_to_string(path).expect("layout")).expect("json");
     let mut named = 0;
     for (id, panel) in layout["configById"].as_object().expect("panels") {
-        for topic in panel["topics"].as_object().into_iter().flat_map(|t| t.keys()) {
+        for topic in panel["topics"]
+            .as_object()
+            .into_iter()
+            .flat_map(|t| t.keys())
+        {
             assert!(channels.contains_key(topic), "{id}: no channel {topic}");
             named += 1;
         }
@@ -427,8 +435,13 @@ fn the_shipped_foxglove_layout_names_only_what_a_recording_has() {
         for p in panel["paths"].as_array().into_iter().flatten() {
             let value = p["value"].as_str().expect("a path");
             let (topic, field) = value.split_once('.').expect("topic.field");
-            let fields = channels.get(topic).unwrap_or_else(|| panic!("{id}: no channel {topic}"));
-            assert!(fields.iter().any(|f| f == field), "{id}: {topic} has no {field}");
+            let fields = channels
+                .get(topic)
+                .unwrap_or_else(|| panic!("{id}: no channel {topic}"));
+            assert!(
+                fields.iter().any(|f| f == field),
+                "{id}: {topic} has no {field}"
+            );
             named += 1;
         }
     }

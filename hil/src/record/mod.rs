@@ -8,7 +8,8 @@
 //!   panel draws it) and a compact `/frames` channel that is enough for a
 //!   replay; [`read_recording`] reads it back;
 //! - [`summary`]: the run's numbers, which `summary.<field>` expectations ask;
-//! - [`report`]: a self-contained HTML page with a map and decimated plots;
+//! - [`report`]: a self-contained HTML page with the trajectory at full rate
+//!   on a map and decimated plots;
 //! - [`junit`]: one test case per expectation, for CI.
 //!
 //! What it must not know: how ticks are produced (the loop, the link, the
@@ -18,7 +19,8 @@
 //! Invariants:
 //! - memory is bounded whatever the run length: telemetry streams to disk,
 //!   the summary keeps counters and a fixed histogram, the report decimates
-//!   online to a fixed number of buckets;
+//!   its time series online to a fixed number of buckets (its trajectory
+//!   keeps a point per tick that moved, 16 bytes each);
 //! - outputs are deterministic (same records, same bytes), except the
 //!   wall-clock fields of the summary (`wall_s`, `real_time_factor`,
 //!   `tick_ns`) and the report's table that shows them;
