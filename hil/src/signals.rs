@@ -62,6 +62,28 @@ pub struct Truth {
     pub dock_distance_m: f32,
 }
 
+#[cfg(test)]
+impl Truth {
+    /// A powered robot at `(x_m, y_m)` facing east, off the dock, at `soc`
+    /// and 3.7 V, 1 m from it: the tests' starting point.
+    pub(crate) fn at(x_m: f32, y_m: f32, soc: f32) -> Self {
+        Self {
+            x_m,
+            y_m,
+            yaw_deg: 0.0,
+            soc,
+            contact: false,
+            pin_compression_m: [0.0; 2],
+            pin_force_n: [0.0; 2],
+            charge_current_a: 0.0,
+            battery_v: 3.7,
+            station_state: StationState::Idle,
+            powered: true,
+            dock_distance_m: 1.0,
+        }
+    }
+}
+
 /// One tick as observed.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TickRecord {

@@ -455,7 +455,7 @@ fn judge(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::signals::{EventKind, StationState, Truth};
+    use crate::signals::{EventKind, Truth};
 
     fn names() -> SignalNames {
         SignalNames::new(
@@ -473,20 +473,7 @@ mod tests {
             physiology: [0.5; 7],
             drives: [0.0; 7],
             fuzz: 0.1,
-            truth: Truth {
-                x_m: 0.0,
-                y_m: 0.0,
-                yaw_deg: 0.0,
-                soc,
-                contact: false,
-                pin_compression_m: [0.0; 2],
-                pin_force_n: [0.0; 2],
-                charge_current_a: 0.0,
-                battery_v: 3.7,
-                station_state: StationState::Idle,
-                powered: true,
-                dock_distance_m: 1.0,
-            },
+            truth: Truth::at(0.0, 0.0, soc),
         }
     }
 

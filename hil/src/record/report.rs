@@ -747,7 +747,7 @@ fn map_svg(path: &[(f64, f32, f32)], world: &WorldConfig) -> Result<String, Stri
 mod tests {
     use super::*;
     use crate::record::SummaryBuilder;
-    use crate::signals::{StationState, Truth};
+    use crate::signals::Truth;
 
     fn tick(i: u32, (x_m, y_m): (f32, f32)) -> TickRecord {
         TickRecord {
@@ -759,18 +759,8 @@ mod tests {
             drives: [0.1; VARIABLES.len()],
             fuzz: 0.0,
             truth: Truth {
-                x_m,
-                y_m,
-                yaw_deg: 0.0,
-                soc: 0.8,
-                contact: false,
-                pin_compression_m: [0.0; 2],
-                pin_force_n: [0.0; 2],
-                charge_current_a: 0.0,
                 battery_v: 3.9,
-                station_state: StationState::Idle,
-                powered: true,
-                dock_distance_m: 1.0,
+                ..Truth::at(x_m, y_m, 0.8)
             },
         }
     }

@@ -424,20 +424,7 @@ mod tests {
             physiology: [0.5; 7],
             drives: [0.0; 7],
             fuzz: 0.1,
-            truth: Truth {
-                x_m,
-                y_m: 0.0,
-                yaw_deg: 90.0,
-                soc: 0.5,
-                contact: false,
-                pin_compression_m: [0.0; 2],
-                pin_force_n: [0.0; 2],
-                charge_current_a: 0.0,
-                battery_v: 3.7,
-                station_state: emergent_station::StationState::Idle,
-                powered: true,
-                dock_distance_m: 1.0,
-            },
+            truth: Truth::at(x_m, 0.0, 0.5),
         }
     }
 
