@@ -292,7 +292,7 @@ fn a_sweep_killed_at_seeded_points_resumes_to_the_table_of_an_uninterrupted_one(
 }
 
 #[test]
-fn homing_trials_time_each_start_with_the_life_and_as_a_newborn() {
+fn homing_trials_time_each_start_with_the_life_forgotten_and_as_a_newborn() {
     let (dir, _) = workspace("homing");
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let text = format!(
@@ -338,8 +338,11 @@ starts = [{{ x_m = 0.2, y_m = 0.1, yaw_deg = 180.0 }}, {{ x_m = 0.0, y_m = -0.1,
         "{docker:?}"
     );
     assert_eq!(docker.lived, docker.newborn);
+    // A comparator has no learning to forget; the organism has each arm.
+    assert!(docker.forgotten.is_empty(), "{docker:?}");
     let organism = trials(&read("full,seed=1"));
-    assert_eq!((organism.lived.len(), organism.newborn.len()), (2, 2));
+    let arms = [&organism.lived, &organism.newborn, &organism.forgotten];
+    assert_eq!(arms.map(Vec::len), [2, 2, 2]);
     let merged = sweep::merge(&[out], &dir.join("report")).expect("merge");
     let docker = &merged.table.groups[0].figures;
     assert_eq!(docker["homed_lived"].mean, 1.0);

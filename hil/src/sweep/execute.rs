@@ -18,6 +18,7 @@ use super::plan::{self, PlannedRun, Shard};
 use super::row::{HomingTrials, Outcome, Row};
 use crate::backend::native_link;
 use crate::body_adapter::{ACTUATORS, SENSORS};
+use crate::comparator::Controller;
 use crate::error::RigError;
 use crate::life::StartingLife;
 use crate::lockstep::{self, Outputs, RunOptions, Watch};
@@ -345,18 +346,12 @@ fn homing(
         path: dir.to_path_buf(),
         source: e,
     })?;
-    let forgotten = dir.join("life-forgotten.bin");
-    let Some(lived) = StartingLife::read(life)? else {
-        return Err(RigError::Body(format!(
-            "the life {} to run homing trials from is missing",
-            life.display()
-        )));
+    // A comparator keeps no organism life, so it has nothing to forget:
+    // its trials have no forgotten arm.
+    let forgotten = match scenario.run.controller {
+        Controller::Organism => Some(forgotten_life(scenario, life, dir)?),
+        _ => None,
     };
-    let without = lived.without_learning(&scenario.config::<SENSORS, ACTUATORS>()?)?;
-    crate::atomic_file::write(&forgotten, &without.blob).map_err(|e| RigError::Output {
-        path: forgotten.clone(),
-        source: e,
-    })?;
     for (k, start) in homing.starts.iter().enumerate() {
         let seed = scenario_stream_seed(scenario.run.seed, &format!("homing-{k}")) >> 1;
         let overrides = [
@@ -378,15 +373,17 @@ fn homing(
             ),
         ];
         let trial = after_life_scenario(scenario, &overrides)?;
-        let arms = [
+        let mut arms = vec![
             (Some(life), "", &mut trials.lived),
             (None, "", &mut trials.newborn),
-            (
+        ];
+        if let Some(forgotten) = &forgotten {
+            arms.push((
                 Some(forgotten.as_path()),
                 "-forgotten",
                 &mut trials.forgotten,
-            ),
-        ];
+            ));
+        }
         for (with_life, arm, times) in arms {
             let summary = run_after_life(
                 &trial,
@@ -399,6 +396,24 @@ fn homing(
         }
     }
     Ok(trials)
+}
+
+/// Writes `life` with its learning forgotten into `dir`, for the homing
+/// trials' forgotten arm; returns the file.
+fn forgotten_life(scenario: &Scenario, life: &Path, dir: &Path) -> Result<PathBuf, RigError> {
+    let Some(lived) = StartingLife::read(life)? else {
+        return Err(RigError::Body(format!(
+            "the life {} to run homing trials from is missing",
+            life.display()
+        )));
+    };
+    let without = lived.without_learning(&scenario.config::<SENSORS, ACTUATORS>()?)?;
+    let path = dir.join("life-forgotten.bin");
+    crate::atomic_file::write(&path, &without.blob).map_err(|e| RigError::Output {
+        path: path.clone(),
+        source: e,
+    })?;
+    Ok(path)
 }
 
 /// The history probe: the individual's life, in the run's world with the
