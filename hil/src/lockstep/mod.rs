@@ -45,9 +45,10 @@ use crate::error::RigError;
 use crate::life::StartingLife;
 use crate::link::serial::SerialStats;
 use crate::link::{Boot, Introspection, Link, LinkError};
+use crate::scenario::perturbation::Schedule;
 use crate::scenario::{Perturbation, RescuePolicy, Scenario, scenario_stream_seed};
 use crate::signals::{Event, EventKind, MemoryFigures, StationState, TickRecord, Truth};
-use perturbations::{Schedule, apply, describe};
+use perturbations::{apply, describe};
 use power::Power;
 pub use run::{Outputs, RunOptions, RunOutcome, Watch, check, run};
 

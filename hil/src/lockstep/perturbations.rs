@@ -1,5 +1,6 @@
-//! Scenario perturbations in a run: the schedule of those not yet due, and
-//! what each does to the twin or the body adapter.
+//! Scenario perturbations in a run: what each does to the twin or the body
+//! adapter (the schedule of those not yet due is
+//! [`crate::scenario::perturbation::Schedule`]).
 //!
 //! What it must not know: when a tick happens (the lockstep asks what is
 //! due by a time). Invariant: each perturbation is applied once, in the
@@ -10,37 +11,7 @@ use emergent_twin::world::{PlanarPose, World};
 
 use crate::body_adapter::{ACTUATORS, BodyAdapter, SENSORS};
 use crate::error::RigError;
-use crate::scenario::{Perturbation, PerturbationAction};
-
-/// The scenario's perturbations (and any added during the run) not yet
-/// applied, in time order.
-pub(super) struct Schedule {
-    /// Pending, the next one last.
-    pending: Vec<Perturbation>,
-}
-
-impl Schedule {
-    pub(super) fn new(perturbations: &[Perturbation]) -> Self {
-        Self {
-            pending: perturbations.iter().rev().cloned().collect(),
-        }
-    }
-
-    /// The next perturbation due by `sim_s`, taken off the schedule.
-    pub(super) fn due(&mut self, sim_s: f64) -> Option<Perturbation> {
-        if self.pending.last()?.at_s > sim_s {
-            return None;
-        }
-        self.pending.pop()
-    }
-
-    /// Adds `p`, after those due at or before it.
-    pub(super) fn add(&mut self, p: Perturbation) {
-        let mut ahead: Vec<Perturbation> = self.pending.drain(..).rev().collect();
-        crate::scenario::perturbation::insert_in_order(&mut ahead, p);
-        self.pending = ahead.into_iter().rev().collect();
-    }
-}
+use crate::scenario::PerturbationAction;
 
 /// Applies one perturbation to the world or the body adapter.
 pub(super) fn apply(

@@ -28,6 +28,7 @@ use foxglove::messages::{
     line_primitive, log,
 };
 
+use crate::scenario::perturbation::Schedule;
 use crate::scenario::{Perturbation, PerturbationAction};
 use crate::signals::{Event, EventKind, TickRecord};
 
@@ -39,9 +40,8 @@ pub const ROBOT_FRAME: &str = "robot";
 /// Builds the well-known messages of one run.
 pub struct Scene {
     world: WorldConfig,
-    perturbations: Vec<Perturbation>,
-    /// How many of `perturbations` the layout already has applied.
-    applied: usize,
+    /// What changes the layout, and when.
+    schedule: Schedule,
     tick_hz: u32,
     /// This second's positions, for `/truth/trail`.
     trail: Vec<Point3>,
@@ -54,8 +54,7 @@ impl Scene {
     pub fn new(world: &WorldConfig, perturbations: &[Perturbation], tick_hz: u32) -> Self {
         Self {
             world: world.clone(),
-            perturbations: perturbations.to_vec(),
-            applied: 0,
+            schedule: Schedule::new(perturbations),
             tick_hz: tick_hz.max(1),
             trail: Vec::new(),
             trail_second: 0,
@@ -100,19 +99,15 @@ impl Scene {
 
     /// Takes `p`, added during the run, into account like the scenario's own.
     pub fn schedule(&mut self, p: Perturbation) {
-        crate::scenario::perturbation::insert_in_order(&mut self.perturbations, p);
+        self.schedule.add(p);
     }
 
     /// The layout again, if a perturbation due by `tick` changed it.
     pub fn changed_layout(&mut self, tick: u32) -> Option<SceneUpdate> {
         let now_s = f64::from(tick) / f64::from(self.tick_hz);
         let mut changed = false;
-        while let Some(p) = self.perturbations.get(self.applied) {
-            if p.at_s > now_s {
-                break;
-            }
+        while let Some(p) = self.schedule.due(now_s) {
             changed |= apply(&mut self.world, &p.action);
-            self.applied += 1;
         }
         changed.then(|| self.layout(tick))
     }

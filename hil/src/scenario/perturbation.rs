@@ -99,12 +99,37 @@ pub enum PerturbationAction {
     },
 }
 
-/// Puts `p` into `list` (sorted by `at_s`) after every entry due at or
-/// before it: where a resolved scenario would have it, had it been written
-/// last in the file.
-pub fn insert_in_order(list: &mut Vec<Perturbation>, p: Perturbation) {
-    let at = list.partition_point(|q| q.at_s <= p.at_s);
-    list.insert(at, p);
+/// A run's perturbations in time order, with a cursor past those already
+/// applied; a live run adds to it. The lockstep applies from one, the
+/// recorded scene follows the layout with another.
+#[derive(Clone, Debug, Default)]
+pub struct Schedule {
+    list: Vec<Perturbation>,
+    applied: usize,
+}
+
+impl Schedule {
+    /// A resolved scenario's perturbations (sorted by `at_s`).
+    pub fn new(resolved: &[Perturbation]) -> Self {
+        Self {
+            list: resolved.to_vec(),
+            applied: 0,
+        }
+    }
+
+    /// The next perturbation due by `sim_s`, taken off the schedule.
+    pub fn due(&mut self, sim_s: f64) -> Option<Perturbation> {
+        let next = self.list.get(self.applied).filter(|p| p.at_s <= sim_s)?;
+        self.applied += 1;
+        Some(next.clone())
+    }
+
+    /// Adds `p` after every entry due at or before it: where a resolved
+    /// scenario would have it, had it been written last in the file.
+    pub fn add(&mut self, p: Perturbation) {
+        let at = self.list.partition_point(|q| q.at_s <= p.at_s);
+        self.list.insert(at.max(self.applied), p);
+    }
 }
 
 /// Action names, for messages.

@@ -770,3 +770,24 @@ fn the_module_doc_example_is_a_valid_scenario() {
     assert_eq!(s.organism.ablations.masked_channels, 1 << 4);
     assert_eq!(s.perturbations.len(), 1);
 }
+
+#[test]
+fn a_perturbation_added_to_a_schedule_goes_where_a_scenario_would_put_it() {
+    use super::perturbation::Schedule;
+    let at = |at_s: f64, soc: f32| Perturbation {
+        at_s,
+        action: PerturbationAction::SetSoc { soc },
+    };
+    let mut s = Schedule::new(&[at(1.0, 0.1), at(2.0, 0.2), at(3.0, 0.3)]);
+    assert_eq!(s.due(1.5), Some(at(1.0, 0.1)));
+    assert_eq!(s.due(1.5), None, "2 s is not due at 1.5 s");
+    // After those due at the same time (file order among equals), before
+    // later ones, and never before what was already applied.
+    s.add(at(2.0, 0.9));
+    s.add(at(0.5, 0.8));
+    let rest: Vec<_> = std::iter::from_fn(|| s.due(10.0)).collect();
+    assert_eq!(
+        rest,
+        [at(0.5, 0.8), at(2.0, 0.2), at(2.0, 0.9), at(3.0, 0.3)]
+    );
+}
