@@ -165,7 +165,6 @@ pub struct Session {
     paused: bool,
     /// Ticks left to run before pausing, while stepping.
     stepping: Option<u32>,
-    taken: usize,
 }
 
 /// What [`Session::before_tick`] found.
@@ -192,7 +191,6 @@ impl Session {
             origin: scenario.origin.clone(),
             paused: false,
             stepping: None,
-            taken: 0,
         })
     }
 
@@ -272,21 +270,18 @@ impl Session {
             .ok_or("the perturbation did not resolve")?
             .clone();
         self.table = table;
-        self.taken += 1;
         Ok(taken)
     }
 
-    /// Writes the scenario with every stimulus taken to `dir/scenario.toml`;
-    /// returns how many there were.
+    /// Writes the scenario with every stimulus taken to `dir/scenario.toml`.
     ///
     /// # Errors
     /// [`RigError::Output`] if the file cannot be written.
-    pub fn write(&self, dir: &Path) -> Result<usize, RigError> {
+    pub fn write(&self, dir: &Path) -> Result<(), RigError> {
         let path = dir.join("scenario.toml");
         let text = toml::to_string(&self.table)
             .map_err(|e| RigError::Body(format!("the live scenario does not write: {e}")))?;
         crate::atomic_file::write(&path, text.as_bytes())
-            .map_err(|source| RigError::Output { path, source })?;
-        Ok(self.taken)
+            .map_err(|source| RigError::Output { path, source })
     }
 }
