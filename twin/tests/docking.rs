@@ -91,12 +91,16 @@ fn a_docked_robot_stays_on_the_pins_when_its_motors_stop() {
     }
 }
 
-/// Whether the robot is on the pins as a seat must hold it: the circuit
-/// closed and both pins in their working force band.
-fn seated(t: &GroundTruth) -> bool {
+/// The default pins' working force band, newtons.
+fn working_band_n() -> std::ops::RangeInclusive<f32> {
     let pins = WorldConfig::default().dock.pins;
-    let band_n = pins.preload_n + pins.stiffness_n_per_m * pins.min_contact_compression_m
-        ..=pins.preload_n + pins.stiffness_n_per_m * pins.travel_m;
+    pins.preload_n + pins.stiffness_n_per_m * pins.min_contact_compression_m
+        ..=pins.preload_n + pins.stiffness_n_per_m * pins.travel_m
+}
+
+/// Whether the robot is on the pins as a seat must hold it: the circuit
+/// closed and both pins in their working force `band_n`.
+fn seated(t: &GroundTruth, band_n: &std::ops::RangeInclusive<f32>) -> bool {
     t.circuit_closed && t.pins.iter().all(|p| band_n.contains(&p.force_n))
 }
 
@@ -110,6 +114,7 @@ fn a_seated_robot_with_its_motors_off_stays_on_the_pins_for_ten_minutes_and_char
     // holds the same at 120 Hz as at 240 Hz. Seated by hand (as a caretaker does)
     // or driven in off-axis and stopped with a yaw, the robot rests there with
     // the circuit closed and both pins in their working force band, and feeds.
+    let band_n = working_band_n();
     let runs = configs().into_iter().flat_map(|cfg| {
         let lowest = cfg.physics.fidelity.min_seated_physics_hz();
         [
@@ -144,7 +149,7 @@ fn a_seated_robot_with_its_motors_off_stays_on_the_pins_for_ten_minutes_and_char
             let _ = w.step(1);
             let t = w.ground_truth();
             assert!(
-                seated(&t),
+                seated(&t, &band_n),
                 "{how} at {hz} Hz: contact lost after {:.2} s at {:?} yaw {:.1}°: {:?}",
                 (i + 1) as f32 / hz,
                 t.dock_frame_position_m,
@@ -172,6 +177,7 @@ fn below_its_lowest_seated_rate_a_seated_robot_loses_the_pins() {
     // The other side of `min_seated_physics_hz`, which `rig check` enforces:
     // 20 Hz lower, the spring and magnet forces over one long substep
     // overshoot, and the seat does not hold even a tenth of a second.
+    let band_n = working_band_n();
     for mut cfg in configs() {
         let hz = cfg.physics.fidelity.min_seated_physics_hz() - 20.0;
         cfg.physics.physics_hz = hz;
@@ -182,7 +188,7 @@ fn below_its_lowest_seated_rate_a_seated_robot_loses_the_pins() {
         drive(&mut w, 0.0, 0.0);
         let held = (0..(hz * 0.1).ceil() as u32).all(|_| {
             let _ = w.step(1);
-            seated(&w.ground_truth())
+            seated(&w.ground_truth(), &band_n)
         });
         assert!(!held, "{:?} at {hz} Hz held the seat", cfg.physics.fidelity);
     }
