@@ -342,10 +342,6 @@ fn homing(
         newborn: Vec::new(),
         forgotten: Vec::new(),
     };
-    std::fs::create_dir_all(dir).map_err(|e| RigError::Output {
-        path: dir.to_path_buf(),
-        source: e,
-    })?;
     // A comparator keeps no organism life, so it has nothing to forget:
     // its trials have no forgotten arm.
     let forgotten = match scenario.run.controller {
@@ -408,6 +404,10 @@ fn forgotten_life(scenario: &Scenario, life: &Path, dir: &Path) -> Result<PathBu
         )));
     };
     let without = lived.without_learning(&scenario.config::<SENSORS, ACTUATORS>()?)?;
+    std::fs::create_dir_all(dir).map_err(|e| RigError::Output {
+        path: dir.to_path_buf(),
+        source: e,
+    })?;
     let path = dir.join("life-forgotten.bin");
     crate::atomic_file::write(&path, &without.blob).map_err(|e| RigError::Output {
         path: path.clone(),
