@@ -173,23 +173,28 @@ impl Topic {
         }
     }
 
+    /// Foxglove's well-known schema of the channel, if it has one.
+    fn known_schema(self) -> Option<foxglove::Schema> {
+        match self {
+            Topic::Scene | Topic::Trail => foxglove::messages::SceneUpdate::get_schema(),
+            Topic::Transforms => foxglove::messages::FrameTransforms::get_schema(),
+            Topic::Log => foxglove::messages::Log::get_schema(),
+            _ => None,
+        }
+    }
+
     /// `protobuf` for Foxglove's well-known schemas, `json` for the rest.
     fn message_encoding(self) -> &'static str {
-        match self {
-            Topic::Scene | Topic::Transforms | Topic::Trail | Topic::Log => "protobuf",
-            _ => "json",
+        if self.known_schema().is_some() {
+            "protobuf"
+        } else {
+            "json"
         }
     }
 
     /// How the channel is registered: its schema and message encoding.
     fn spec(self, meta: &RunMeta) -> Result<ChannelSpec, serde_json::Error> {
-        let known = match self {
-            Topic::Scene | Topic::Trail => foxglove::messages::SceneUpdate::get_schema(),
-            Topic::Transforms => foxglove::messages::FrameTransforms::get_schema(),
-            Topic::Log => foxglove::messages::Log::get_schema(),
-            _ => None,
-        };
-        Ok(match known {
+        Ok(match self.known_schema() {
             Some(known) => ChannelSpec {
                 topic: self.name(),
                 schema_name: known.name,
