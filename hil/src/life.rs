@@ -11,10 +11,10 @@ use std::path::{Path, PathBuf};
 use emergent_firmware::board::reference_couplings::reference_config;
 use emergent_firmware::fixed_point::Fx;
 use emergent_firmware::life_state;
-use emergent_firmware::organism::OrganismConfig;
 use emergent_firmware::organism::coupling::Variable;
 use emergent_firmware::organism::spatial_memory::PLACE_CELLS;
 use emergent_firmware::organism::taxis::MirrorPairs;
+use emergent_firmware::organism::{Learned, OrganismConfig};
 
 use crate::body_adapter::{ACTUATORS, SENSORS};
 use crate::error::RigError;
@@ -72,19 +72,20 @@ impl StartingLife {
         self.reencoded(config, NativeOrganism::restart_couplings)
     }
 
-    /// The same life with what it learned forgotten
-    /// ([`Organism::forget_learning`]): the homing trials' control, a body
-    /// that lived as long but knows nothing.
+    /// The same life with what it learned in the stores `what` names
+    /// forgotten ([`Organism::forget`]): the homing trials' control, a body
+    /// that lived as long but knows less.
     ///
     /// # Errors
     /// [`RigError::Life`] if the life does not restore into `config`.
     ///
-    /// [`Organism::forget_learning`]: emergent_firmware::organism::Organism::forget_learning
-    pub fn without_learning(
+    /// [`Organism::forget`]: emergent_firmware::organism::Organism::forget
+    pub fn forgetting(
         &self,
+        what: Learned,
         config: &OrganismConfig<SENSORS, ACTUATORS>,
     ) -> Result<Self, RigError> {
-        self.reencoded(config, NativeOrganism::forget_learning)
+        self.reencoded(config, |organism| organism.forget(what))
     }
 
     /// Restores the life into `config`'s body, applies `change`, and
@@ -92,7 +93,7 @@ impl StartingLife {
     fn reencoded(
         &self,
         config: &OrganismConfig<SENSORS, ACTUATORS>,
-        change: fn(&mut NativeOrganism),
+        change: impl FnOnce(&mut NativeOrganism),
     ) -> Result<Self, RigError> {
         let failed = |source| RigError::Life {
             path: self.path.clone(),
@@ -266,7 +267,7 @@ mod tests {
     }
 
     #[test]
-    fn a_life_without_learning_keeps_its_body_and_forgets_its_memory() {
+    fn a_forgetting_life_keeps_its_body_and_forgets_only_the_stores_named() {
         let config = reference_config(7).expect("reference");
         let mut lived = Box::new(NativeOrganism::new());
         lived.configure(&config).expect("configure");
@@ -285,11 +286,34 @@ mod tests {
             blob: encode_life(&lived, 5).expect("encodes"),
         };
 
-        let forgetful = life.without_learning(&config).expect("restores");
-        let mut restored = Box::new(NativeOrganism::new());
-        restored.configure(&config).expect("configure");
-        life_state::restore(&mut *restored, &mut &forgetful.blob[..]).expect("restores");
-        let (was, is) = (lived.life(), restored.life());
+        let forgotten = |what| {
+            let forgetful = life.forgetting(what, &config).expect("restores");
+            let mut restored = Box::new(NativeOrganism::new());
+            restored.configure(&config).expect("configure");
+            life_state::restore(&mut *restored, &mut &forgetful.blob[..]).expect("restores");
+            restored
+        };
+        let was = lived.life();
+        assert_ne!(was.taxis, Taxis::new(), "it learned to steer");
+
+        // One store at a time: the others stay as they were.
+        let only_taxis = forgotten(Learned {
+            taxis: true,
+            ..Learned::default()
+        });
+        assert_eq!(only_taxis.life().taxis, Taxis::new());
+        assert_eq!(only_taxis.life().memory, was.memory);
+        assert_eq!(only_taxis.life().spatial, was.spatial);
+        let kept_taxis = forgotten(Learned {
+            taxis: false,
+            ..Learned::ALL
+        });
+        assert_eq!(kept_taxis.life().taxis, was.taxis);
+        assert_eq!(kept_taxis.life().memory.occupied(), 0);
+        assert_eq!(kept_taxis.life().spatial.occupied(), 0);
+
+        let all = forgotten(Learned::ALL);
+        let is = all.life();
         assert_eq!(is.memory.occupied(), 0);
         assert_eq!(is.spatial.occupied(), 0);
         assert_eq!(is.taxis, Taxis::new());

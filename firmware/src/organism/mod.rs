@@ -305,19 +305,48 @@ impl<const S: usize, const A: usize, const C: usize> Life<S, A, C> {
         }
     }
 
-    /// Forgets what was learned (the contingencies and their traces, the
-    /// places and their values, the taxis, the TD baselines) and keeps what
+    /// Forgets what was learned in the stores `what` names and keeps what
     /// was lived through (age, physiology, slow readings, trends, the
     /// random stream): the control that tells a learned skill from a body
-    /// that has merely settled.
-    pub fn forget_learning(&mut self) {
-        self.memory = ContingencyMemory::new();
-        self.traces = EligibilityTraces::EMPTY;
-        self.spatial = SpatialMemory::new();
-        self.taxis = Taxis::new();
-        self.td_baseline = [ZERO; CONTEXTS];
-        self.previous_value = ZERO;
+    /// that has merely settled, and, one store at a time, which store the
+    /// skill lives in.
+    pub fn forget(&mut self, what: Learned) {
+        if what.contingencies {
+            self.memory = ContingencyMemory::new();
+            self.traces = EligibilityTraces::EMPTY;
+        }
+        if what.places {
+            self.spatial = SpatialMemory::new();
+            // The critic's last estimate was a place's value.
+            self.previous_value = ZERO;
+        }
+        if what.taxis {
+            self.taxis = Taxis::new();
+            // The baselines its advantage is measured from.
+            self.td_baseline = [ZERO; CONTEXTS];
+        }
     }
+}
+
+/// The stores a life learns in, as a selection: which of them
+/// [`Life::forget`] clears.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Learned {
+    /// The contingencies and their eligibility traces.
+    pub contingencies: bool,
+    /// The places and their values.
+    pub places: bool,
+    /// The taxis actor and its advantage baselines.
+    pub taxis: bool,
+}
+
+impl Learned {
+    /// Every store.
+    pub const ALL: Self = Self {
+        contingencies: true,
+        places: true,
+        taxis: true,
+    };
 }
 
 /// What the last tick computed, for telemetry and tests (not life state).
@@ -425,9 +454,10 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
         }
     }
 
-    /// Forgets what this life learned; see [`Life::forget_learning`].
-    pub fn forget_learning(&mut self) {
-        self.life.forget_learning();
+    /// Forgets what this life learned in the stores `what` names; see
+    /// [`Life::forget`].
+    pub fn forget(&mut self, what: Learned) {
+        self.life.forget(what);
     }
 
     /// The configuration in force.

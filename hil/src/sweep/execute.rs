@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+use emergent_firmware::organism::Learned;
 use indicatif::ProgressBar;
 
 use super::SweepError;
@@ -345,7 +346,7 @@ fn homing(
     // A comparator keeps no organism life, so it has nothing to forget:
     // its trials have no forgotten arm.
     let forgotten = match scenario.run.controller {
-        Controller::Organism => Some(forgotten_life(scenario, life, dir)?),
+        Controller::Organism => Some(forgotten_life(scenario, homing.forget, life, dir)?),
         _ => None,
     };
     for (k, start) in homing.starts.iter().enumerate() {
@@ -394,16 +395,22 @@ fn homing(
     Ok(trials)
 }
 
-/// Writes `life` with its learning forgotten into `dir`, for the homing
-/// trials' forgotten arm; returns the file.
-fn forgotten_life(scenario: &Scenario, life: &Path, dir: &Path) -> Result<PathBuf, RigError> {
+/// Writes `life` with what it learned in the stores `forget` names
+/// forgotten into `dir`, for the homing trials' forgotten arm; returns the
+/// file.
+fn forgotten_life(
+    scenario: &Scenario,
+    forget: Learned,
+    life: &Path,
+    dir: &Path,
+) -> Result<PathBuf, RigError> {
     let Some(lived) = StartingLife::read(life)? else {
         return Err(RigError::Body(format!(
             "the life {} to run homing trials from is missing",
             life.display()
         )));
     };
-    let without = lived.without_learning(&scenario.config::<SENSORS, ACTUATORS>()?)?;
+    let without = lived.forgetting(forget, &scenario.config::<SENSORS, ACTUATORS>()?)?;
     std::fs::create_dir_all(dir).map_err(|e| RigError::Output {
         path: dir.to_path_buf(),
         source: e,

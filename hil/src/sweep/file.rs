@@ -27,6 +27,7 @@
 //! trial_s = 900                         # from the dock, does it come back?
 //! initial_soc = 0.35
 //! starts = [{ x_m = 1.1, y_m = -1.1, yaw_deg = 90.0 }]
+//! forget = ["contingencies", "places"]  # the forgotten arm's stores (default all three)
 //! ```
 //!
 //! Keys in `set` tables are dotted paths into the scenario (`"a.b.c" = v`,
@@ -36,6 +37,7 @@
 
 use std::path::{Path, PathBuf};
 
+use emergent_firmware::organism::Learned;
 use serde::Deserialize;
 
 use super::SweepError;
@@ -80,6 +82,18 @@ pub struct Homing {
     pub initial_soc: f64,
     /// The start poses, one trial each.
     pub starts: Vec<Start>,
+    /// What the forgotten arm forgets: every store by default, or some,
+    /// to tell which store the homing lives in.
+    pub forget: Learned,
+}
+
+/// A store a life learns in, as `[homing].forget` names it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum Store {
+    Contingencies,
+    Places,
+    Taxis,
 }
 
 /// A trial's start pose, as `[world.robot.start]` spells it.
@@ -134,6 +148,7 @@ struct RawHoming {
     trial_s: f64,
     initial_soc: f64,
     starts: Vec<Start>,
+    forget: Option<Vec<Store>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -405,10 +420,26 @@ fn homing(
             "metres and degrees",
         ));
     }
+    let forget = match h.forget.as_deref() {
+        None => Learned::ALL,
+        Some([]) => {
+            return Err(invalid(
+                "homing.forget",
+                "forgets nothing, which is the lived arm again".into(),
+                "some of \"contingencies\", \"places\", \"taxis\", or leave it out for all three",
+            ));
+        }
+        Some(stores) => Learned {
+            contingencies: stores.contains(&Store::Contingencies),
+            places: stores.contains(&Store::Places),
+            taxis: stores.contains(&Store::Taxis),
+        },
+    };
     Ok(Homing {
         trial_s: h.trial_s,
         initial_soc: h.initial_soc,
         starts: h.starts,
+        forget,
     })
 }
 
@@ -511,6 +542,10 @@ mod tests {
                 "[sweep]\nscenario = \"a\"\nseeds = [1]\n[homing]\ntrial_s = 0\ninitial_soc = 0.3\nstarts = [{ x_m = 0, y_m = 0, yaw_deg = 0 }]\n",
                 "homing.trial_s",
             ),
+            (
+                "[sweep]\nscenario = \"a\"\nseeds = [1]\n[homing]\ntrial_s = 60\ninitial_soc = 0.3\nstarts = [{ x_m = 0, y_m = 0, yaw_deg = 0 }]\nforget = []\n",
+                "homing.forget",
+            ),
             ("[sweep]\nscenario = \"a\"\nseeds = [1]\nsede = 2\n", ""),
         ];
         for (text, key) in cases {
@@ -519,5 +554,26 @@ mod tests {
                 other => panic!("{text}: {other:?}"),
             }
         }
+    }
+
+    #[test]
+    fn the_forgotten_arm_forgets_every_store_unless_told_which() {
+        let homing = |forget: &str| {
+            parse(&format!(
+                "[sweep]\nscenario = \"a\"\nseeds = [1]\n[homing]\ntrial_s = 60\ninitial_soc = 0.3\n\
+                 starts = [{{ x_m = 0, y_m = 0, yaw_deg = 0 }}]\n{forget}"
+            ))
+            .map(|s| s.homing.expect("homing").forget)
+        };
+        assert_eq!(homing("").expect("valid"), Learned::ALL);
+        assert_eq!(
+            homing("forget = [\"contingencies\", \"places\"]\n").expect("valid"),
+            Learned {
+                taxis: false,
+                ..Learned::ALL
+            }
+        );
+        let err = homing("forget = [\"habits\"]\n").expect_err("no such store");
+        assert!(err.to_string().contains("habits"), "{err}");
     }
 }
