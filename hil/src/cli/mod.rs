@@ -196,10 +196,22 @@ fn run(out: &mut Stdout, path: &Path, choices: RunChoices) -> Result<u8, RigErro
     let out_dir = choices
         .out_dir
         .unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
-    let mut opened = backend::open_link(&scenario, &backend, choices.defmt_elf)?;
-    let outcome = lockstep::run(
+    let robots = scenario.world.placements().len();
+    if robots > 1 && matches!(backend, Backend::Serial { .. }) {
+        return Err(RigError::Backend(format!(
+            "{}: one board on one serial port runs one robot's firmware, and the world holds {robots}",
+            scenario.origin
+        )));
+    }
+    let mut opened = (0..robots)
+        .map(|_| backend::open_link(&scenario, &backend, choices.defmt_elf.clone()))
+        .collect::<Result<Vec<_>, _>>()?;
+    let outcome = lockstep::run_population(
         &scenario,
-        &mut *opened.link,
+        opened
+            .iter_mut()
+            .map(|o| &mut *o.link as &mut dyn crate::link::Link)
+            .collect(),
         &RunOptions {
             out_dir: out_dir.clone(),
             outputs: Outputs::All,
@@ -213,31 +225,53 @@ fn run(out: &mut Stdout, path: &Path, choices: RunChoices) -> Result<u8, RigErro
             watch: choices.watch,
         },
     )?;
-    let s = &outcome.summary;
-    out.line(format_args!(
-        "{}: {:.0} s simulated in {:.1} s ({:.0}× real time), {} dock contacts, {} brownouts, {} rescues, final SoC {:.2}",
-        s.scenario,
-        s.sim_s,
-        s.wall_s,
-        s.real_time_factor,
-        s.dock_contacts,
-        s.brownouts,
-        s.rescues,
-        s.final_soc
-    ));
-    for e in &s.expectations {
+    let placed = outcome.population.is_some();
+    for (id, o) in &outcome.robots {
+        let s = &o.summary;
+        let who = if placed {
+            format!("{} robot {id}", s.scenario)
+        } else {
+            s.scenario.clone()
+        };
         out.line(format_args!(
-            "  {} {}: {}",
-            if e.passed { "pass" } else { "FAIL" },
-            e.name,
-            e.detail
+            "{who}: {:.0} s simulated in {:.1} s ({:.0}× real time), {} dock contacts, {} self-docks, {} brownouts, {} rescues, final SoC {:.2}",
+            s.sim_s,
+            s.wall_s,
+            s.real_time_factor,
+            s.dock_contacts,
+            s.storyline.self_docks,
+            s.brownouts,
+            s.rescues,
+            s.final_soc
+        ));
+        for e in &s.expectations {
+            out.line(format_args!(
+                "  {} {}: {}",
+                if e.passed { "pass" } else { "FAIL" },
+                e.name,
+                e.detail
+            ));
+        }
+        let folder = if placed {
+            out_dir.join(id)
+        } else {
+            out_dir.clone()
+        };
+        out.line(format_args!(
+            "open {} (telemetry.mcap opens in Foxglove)",
+            folder.join("report.html").display()
         ));
     }
-    out.line(format_args!(
-        "open {} (telemetry.mcap opens in Foxglove)",
-        out_dir.join("report.html").display()
-    ));
-    Ok(if outcome.passed {
+    if let Some(p) = &outcome.population {
+        out.line(format_args!(
+            "population: the dock taken {:.0} % of the time, {} contacts between robots, {} pushed off the pins; {}",
+            100.0 * p.dock_occupied_s / p.sim_s.max(f64::MIN_POSITIVE),
+            p.robot_contacts,
+            p.displacements,
+            out_dir.join("population.json").display()
+        ));
+    }
+    Ok(if outcome.passed() {
         exit::SUCCESS
     } else {
         exit::EXPECTATION_FAILED

@@ -50,7 +50,9 @@ use crate::scenario::{Perturbation, RescuePolicy, Scenario, scenario_stream_seed
 use crate::signals::{Event, EventKind, MemoryFigures, StationState, TickRecord, Truth};
 use perturbations::{apply, describe};
 use power::Power;
-pub use run::{Outputs, RunOptions, RunOutcome, Watch, check, run};
+pub use run::{
+    Outputs, PopulationOutcome, RunOptions, RunOutcome, Watch, check, run, run_population,
+};
 
 /// Force on the robot's front shell above which a touch is a collision,
 /// newtons: the default bumper switch's closing force, so a collision is
@@ -73,14 +75,14 @@ pub struct Tick<'a> {
     pub memory: Option<MemoryFigures>,
 }
 
-/// How a lockstep ended.
+/// How one robot's side of a lockstep ended.
 #[derive(Clone, Debug)]
 pub struct LockstepEnd {
-    /// The organism's life as a blob; `None` if the link failed (the
+    /// The organism's life as a blob; `None` if a link failed (the
     /// board's life is out of reach).
     pub life: Option<Vec<u8>>,
-    /// The twin's state and the organism's life, hashed: equal runs have
-    /// equal hashes.
+    /// The twin's state and every organism's life, hashed: equal runs have
+    /// equal hashes (the same for every robot of a run).
     pub state_hash: u64,
     /// Non-finite sensor values the body adapter clamped.
     pub clamped_inputs: u64,
@@ -91,106 +93,145 @@ pub struct LockstepEnd {
     pub events: Vec<Event>,
 }
 
-/// One run's loop: the twin, the body, the firmware's link, and what the
-/// loop remembers from tick to tick.
+/// One run's loop: the twin, and each robot's body and firmware link.
 pub struct Lockstep<'a> {
     scenario: &'a Scenario,
-    link: &'a mut dyn Link,
     schema: BodySchema<SENSORS, ACTUATORS>,
     world: World,
-    adapter: BodyAdapter,
     perturbations: Schedule,
-    power: Power,
-    edges: Edges,
+    /// In the world's robot order; never empty.
+    robots: Vec<Member<'a>>,
     /// The next tick's number.
     next_tick: u32,
-    /// The last tick begun, for the board's last words.
+    /// The last tick begun, for the boards' last words.
     last_tick: u32,
-    /// Whether `events` went out with a tick (and are cleared before the next).
+    /// Whether the events went out with a tick (and are cleared before the next).
     delivered: bool,
-    /// Whether the link failed: no more ticks, and the life is out of reach.
+    /// Whether a link failed: no more ticks, and the lives are out of reach.
     link_failed: bool,
+}
+
+/// One robot's side of the loop: its firmware's link, its body, and what
+/// the loop remembers of it from tick to tick.
+struct Member<'a> {
+    link: &'a mut dyn Link,
+    adapter: BodyAdapter,
+    power: Power,
+    edges: Edges,
     events: Vec<Event>,
-    /// The last tick's record.
+    /// The last tick's record, memory figures and exchange time.
     record: Option<TickRecord>,
+    memory: Option<MemoryFigures>,
+    tick_ns: u64,
 }
 
 impl<'a> Lockstep<'a> {
-    /// Builds the twin and the body of `scenario`, configures the firmware
-    /// over `link` and, with `life`, restores it. The boot is the first
-    /// tick's event.
+    /// Builds the twin and the bodies of `scenario`, configures each
+    /// robot's firmware over its link (in the world's robot order) and,
+    /// with a life, restores it. The boot is the first tick's event.
     ///
     /// # Errors
     /// A [`RigError`] if the scenario's body or world cannot be built, the
-    /// link refuses the configuration, or `life` does not restore
-    /// ([`RigError::Life`]).
+    /// links are not one per robot, a link refuses the configuration, or a
+    /// life does not restore ([`RigError::Life`]).
     pub fn new(
         scenario: &'a Scenario,
-        link: &'a mut dyn Link,
-        life: Option<&StartingLife>,
+        robots: Vec<(&'a mut dyn Link, Option<&StartingLife>)>,
     ) -> Result<Self, RigError> {
-        let config = scenario.config::<SENSORS, ACTUATORS>()?;
         let wiring = scenario.wiring::<SENSORS, ACTUATORS>()?;
         let world = World::new(
             scenario.world.clone(),
             scenario_stream_seed(scenario.run.seed, "twin"),
         )?;
-        let adapter = BodyAdapter::new(world.channels(), &config.schema, &wiring)?;
-        let boot = link.configure(&config)?;
-        let newborn = if scenario.organism.forget_at_brownout {
-            Some(link.life_state()?)
-        } else {
-            None
-        };
-        if let Some(life) = life {
-            link.restore_life(&life.blob)
-                .map_err(|source| RigError::Life {
-                    path: life.path.clone(),
-                    source,
-                })?;
+        if robots.len() != world.robot_count() {
+            return Err(RigError::Body(format!(
+                "{}: the world holds {} robots but {} firmware links were given",
+                scenario.origin,
+                world.robot_count(),
+                robots.len()
+            )));
         }
-        let mut lockstep = Self {
+        let ids: Vec<String> = world.robot_ids().map(String::from).collect();
+        let mut members = Vec::with_capacity(robots.len());
+        let mut schema = None;
+        for (k, ((link, life), id)) in robots.into_iter().zip(&ids).enumerate() {
+            let config = scenario.robot_config::<SENSORS, ACTUATORS>(k, id)?;
+            let adapter = BodyAdapter::new(world.channels(), &config.schema, &wiring)?;
+            let boot = link.configure(&config)?;
+            let newborn = if scenario.organism.forget_at_brownout {
+                Some(link.life_state()?)
+            } else {
+                None
+            };
+            if let Some(life) = life {
+                link.restore_life(&life.blob)
+                    .map_err(|source| RigError::Life {
+                        path: life.path.clone(),
+                        source,
+                    })?;
+            }
+            let mut member = Member {
+                link,
+                adapter,
+                power: Power::new(newborn),
+                edges: Edges::default(),
+                events: Vec::new(),
+                record: None,
+                memory: None,
+                tick_ns: 0,
+            };
+            member.event(
+                0,
+                EventKind::Boot {
+                    restored: boot.restored || life.is_some(),
+                },
+            );
+            member.board_logs(0);
+            schema.get_or_insert(config.schema);
+            members.push(member);
+        }
+        let Some(schema) = schema else {
+            return Err(RigError::Body(format!(
+                "{}: a world without robots",
+                scenario.origin
+            )));
+        };
+        Ok(Self {
             scenario,
-            link,
-            schema: config.schema,
+            schema,
             world,
-            adapter,
             perturbations: Schedule::new(&scenario.perturbations),
-            power: Power::new(newborn),
-            edges: Edges::default(),
+            robots: members,
             next_tick: 0,
             last_tick: 0,
             delivered: false,
             link_failed: false,
-            events: Vec::new(),
-            record: None,
-        };
-        lockstep.event(EventKind::Boot {
-            restored: boot.restored || life.is_some(),
-        });
-        lockstep.board_logs();
-        Ok(lockstep)
+        })
     }
 
-    /// The body the firmware was configured with.
+    /// The body every robot's firmware was configured with.
     pub fn schema(&self) -> &BodySchema<SENSORS, ACTUATORS> {
         &self.schema
     }
 
-    /// Advances one control tick and says what happened.
+    /// Advances one control tick and says what happened to each robot, in
+    /// the world's robot order: every firmware is handed its frame of the
+    /// same instant, then the shared world steps on.
     ///
     /// # Errors
-    /// [`RigError::Link`] if the link failed: the lockstep is stopped (a
+    /// [`RigError::Link`] if a link failed: the lockstep is stopped (a
     /// further tick fails with [`LinkError::NotRunning`]), but every tick
     /// before stands and [`Lockstep::finish`] still ends the run. Any other
     /// error (the twin refused a perturbation, a rescue or an action) is
     /// the run's end.
-    pub fn tick(&mut self) -> Result<Tick<'_>, RigError> {
+    pub fn tick(&mut self) -> Result<Vec<Tick<'_>>, RigError> {
         if self.link_failed {
             return Err(RigError::Link(LinkError::NotRunning));
         }
         if self.delivered {
-            self.events.clear();
+            for m in &mut self.robots {
+                m.events.clear();
+            }
             self.delivered = false;
         }
         let tick = self.next_tick;
@@ -199,102 +240,80 @@ impl<'a> Lockstep<'a> {
 
         self.perturb(sim_s)?;
         let step = self.world.step(self.scenario.run.substeps_per_tick());
-        self.follow_rail(step.rail_on, sim_s)?;
-        self.rescue(sim_s)?;
-        let exchanged = self.exchange()?;
-        let truth = self.world.ground_truth();
-        self.edges.observe(&truth, tick, &mut self.events);
-        let inside = exchanged.introspection.unwrap_or_default();
-        let record = self.record.insert(TickRecord {
-            tick,
-            sim_s,
-            sensors: exchanged.sensors,
-            actions: exchanged.actions,
-            physiology: inside.physiology,
-            drives: inside.drives,
-            fuzz: inside.fuzz,
-            truth: Truth {
-                x_m: truth.pose.x_m,
-                y_m: truth.pose.y_m,
-                yaw_deg: truth.pose.yaw_deg,
-                soc: truth.soc,
-                contact: truth.circuit_closed,
-                pin_compression_m: truth.pins.map(|p| p.compression_m),
-                pin_force_n: truth.pins.map(|p| p.force_n),
-                charge_current_a: truth.charge_current_a,
-                battery_v: truth.battery_v,
-                station_state: truth.station.unwrap_or(StationState::Idle),
-                powered: self.power.powered,
-                dock_distance_m: truth.dock_frame_position_m[0]
-                    .hypot(truth.dock_frame_position_m[1]),
-            },
-        });
-        let memory = if self.power.powered && tick.is_multiple_of(self.scenario.run.tick_hz) {
-            self.link.memory_health().map(MemoryFigures::from)
-        } else {
-            None
-        };
+        for k in 0..self.robots.len() {
+            let rail_on = if k == 0 {
+                step.rail_on
+            } else {
+                self.world.ground_truth_of(k)?.rail_on
+            };
+            self.follow_rail(k, rail_on, sim_s)?;
+        }
+        for k in 0..self.robots.len() {
+            self.rescue(k, sim_s)?;
+        }
+        for k in 0..self.robots.len() {
+            self.exchange(k, tick, sim_s)?;
+        }
         self.next_tick = tick.saturating_add(1);
         self.delivered = true;
-        Ok(Tick {
-            record,
-            events: &self.events,
-            tick_ns: exchanged.tick_ns,
-            memory,
-        })
+        Ok(self
+            .robots
+            .iter()
+            .filter_map(|m| {
+                Some(Tick {
+                    record: m.record.as_ref()?,
+                    events: &m.events,
+                    tick_ns: m.tick_ns,
+                    memory: m.memory,
+                })
+            })
+            .collect())
     }
 
-    /// Ends the run: the organism's life (out of reach after a link
+    /// Ends the run: each organism's life (out of reach after a link
     /// failure), the run's state hash, and the events no tick delivered.
     ///
     /// # Errors
-    /// [`RigError::Link`] if a working link does not give the life up.
-    pub fn finish(mut self) -> Result<LockstepEnd, RigError> {
-        let life = if self.link_failed {
-            None
+    /// [`RigError::Link`] if a working link does not give its life up.
+    pub fn finish(mut self) -> Result<Vec<LockstepEnd>, RigError> {
+        let lives = if self.link_failed {
+            vec![None; self.robots.len()]
         } else {
-            Some(self.link.life_state()?)
+            let mut lives = Vec::with_capacity(self.robots.len());
+            for m in &mut self.robots {
+                lives.push(Some(m.link.life_state()?));
+            }
+            lives
         };
-        if self.delivered {
-            self.events.clear();
-        }
-        // The board's last words: after the final exchange, or the failed one.
-        let tick = self.last_tick;
-        self.board_logs_at(tick);
-        // The board's life is out of reach after a failure; the hash
+        // A board's life is out of reach after a failure; the hash then
         // covers the twin alone.
-        let state_hash = fnv1a(self.world.state_hash(), life.as_deref().unwrap_or(&[]));
-        Ok(LockstepEnd {
-            life,
-            state_hash,
-            clamped_inputs: self.adapter.clamped_inputs(),
-            serial: self.link.serial_stats(),
-            events: self.events,
-        })
-    }
-
-    /// An event at the current tick.
-    fn event(&mut self, kind: EventKind) {
-        self.events.push(Event {
-            tick: self.next_tick,
-            kind,
+        let state_hash = lives.iter().fold(self.world.state_hash(), |h, life| {
+            fnv1a(h, life.as_deref().unwrap_or(&[]))
         });
+        let tick = self.last_tick;
+        let delivered = self.delivered;
+        Ok(self
+            .robots
+            .into_iter()
+            .zip(lives)
+            .map(|(mut m, life)| {
+                if delivered {
+                    m.events.clear();
+                }
+                // The board's last words: after the final exchange, or the failed one.
+                m.board_logs(tick);
+                LockstepEnd {
+                    life,
+                    state_hash,
+                    clamped_inputs: m.adapter.clamped_inputs(),
+                    serial: m.link.serial_stats(),
+                    events: m.events,
+                }
+            })
+            .collect())
     }
 
-    /// Moves the lines the board logged since the last call into the events.
-    fn board_logs(&mut self) {
-        self.board_logs_at(self.next_tick);
-    }
-
-    fn board_logs_at(&mut self, tick: u32) {
-        let logs = self.link.take_board_logs();
-        self.events.extend(logs.into_iter().map(|log| Event {
-            tick,
-            kind: EventKind::BoardLog(log),
-        }));
-    }
-
-    /// Marks the link failed and says so.
+    /// Marks the links failed and says so.
     fn link_failure(&mut self, e: LinkError) -> RigError {
         self.link_failed = true;
         RigError::Link(e)
@@ -313,92 +332,174 @@ impl<'a> Lockstep<'a> {
         self.perturbations.add(p);
     }
 
-    /// Applies the perturbations due by `sim_s`.
+    /// Applies the perturbations due by `sim_s`: to the world, or to the
+    /// first robot where one acts on a robot; every robot's log has it.
     fn perturb(&mut self, sim_s: f64) -> Result<(), RigError> {
         while let Some(p) = self.perturbations.due(sim_s) {
-            apply(&mut self.world, &mut self.adapter, &self.schema, &p.action)?;
-            self.event(EventKind::Perturbation {
-                what: describe(&p.action),
-            });
+            apply(
+                &mut self.world,
+                &mut self.robots[0].adapter,
+                &self.schema,
+                &p.action,
+            )?;
+            let what = describe(&p.action);
+            let tick = self.next_tick;
+            for m in &mut self.robots {
+                m.event(tick, EventKind::Perturbation { what: what.clone() });
+            }
         }
         Ok(())
     }
 
-    /// Follows the twin's supply rail: a brownout cuts the firmware's
+    /// Follows robot `k`'s supply rail: a brownout cuts its firmware's
     /// power, a recovery boots it (a forgetful organism as a newborn).
-    fn follow_rail(&mut self, rail_on: bool, sim_s: f64) -> Result<(), RigError> {
-        if self.power.powered && !rail_on {
-            self.link.power_off();
-            self.power.brownout(sim_s);
-            self.event(EventKind::Brownout);
-        } else if !self.power.powered && rail_on {
-            let booted = self
-                .link
-                .power_on()
-                .and_then(|boot| match &self.power.newborn {
-                    Some(blob) => self.link.restore_life(blob).map(|()| Boot {
-                        restored: false,
-                        ..boot
-                    }),
-                    None => Ok(boot),
-                });
-            self.board_logs();
-            let boot = booted.map_err(|e| self.link_failure(e))?;
-            self.power.boot();
-            self.event(EventKind::Boot {
-                restored: boot.restored,
+    fn follow_rail(&mut self, k: usize, rail_on: bool, sim_s: f64) -> Result<(), RigError> {
+        let tick = self.next_tick;
+        let m = &mut self.robots[k];
+        if m.power.powered && !rail_on {
+            m.link.power_off();
+            m.power.brownout(sim_s);
+            m.event(tick, EventKind::Brownout);
+        } else if !m.power.powered && rail_on {
+            let booted = m.link.power_on().and_then(|boot| match &m.power.newborn {
+                Some(blob) => m.link.restore_life(blob).map(|()| Boot {
+                    restored: false,
+                    ..boot
+                }),
+                None => Ok(boot),
             });
+            m.board_logs(tick);
+            let boot = booted.map_err(|e| self.link_failure(e))?;
+            let m = &mut self.robots[k];
+            m.power.boot();
+            m.event(
+                tick,
+                EventKind::Boot {
+                    restored: boot.restored,
+                },
+            );
         }
         Ok(())
     }
 
-    /// Lets the scenario's rescue policy help a robot that has been dark
-    /// long enough.
-    fn rescue(&mut self, sim_s: f64) -> Result<(), RigError> {
-        let Some(dark_s) = self.power.dark_for_s(sim_s) else {
+    /// Lets the scenario's rescue policy help robot `k` once it has been
+    /// dark long enough. A caretaker waits while another robot is on the
+    /// pins.
+    fn rescue(&mut self, k: usize, sim_s: f64) -> Result<(), RigError> {
+        let Some(dark_s) = self.robots[k].power.dark_for_s(sim_s) else {
             return Ok(());
         };
         let how = match self.scenario.rescue {
             RescuePolicy::Caretaker { after_s } if dark_s >= after_s => {
-                self.world
-                    .teleport_robot(docked_pose(&self.world.config().dock.pose))?;
+                if self.dock_taken_by_another(k)? {
+                    return Ok(());
+                }
+                let docked = docked_pose(&self.world.config().dock.pose);
+                self.world.teleport_robot_of(k, docked)?;
                 "caretaker put the robot on the dock"
             }
             RescuePolicy::BatterySwap { after_s } if dark_s >= after_s => {
-                self.world.set_soc(1.0)?;
+                self.world.set_soc_of(k, 1.0)?;
                 "battery swapped for a full one"
             }
             _ => return Ok(()),
         };
-        self.power.rescued();
-        self.event(EventKind::Rescue { how: how.into() });
+        let tick = self.next_tick;
+        let m = &mut self.robots[k];
+        m.power.rescued();
+        m.event(tick, EventKind::Rescue { how: how.into() });
         Ok(())
     }
 
-    /// Reads the sensors and, if the firmware is powered, hands it the
-    /// frame and its action to the twin.
-    fn exchange(&mut self) -> Result<Exchange, RigError> {
-        // Every tick, powered or not: reading advances the sensors' noise.
-        let physical = self.world.sense();
-        if !self.power.powered {
-            self.world.set_actuators(ActuatorCommand::default())?;
-            return Ok(Exchange::default());
+    /// Whether a robot other than `k` is on the pins.
+    fn dock_taken_by_another(&self, k: usize) -> Result<bool, RigError> {
+        for j in (0..self.robots.len()).filter(|&j| j != k) {
+            if self.world.ground_truth_of(j)?.circuit_closed {
+                return Ok(true);
+            }
         }
-        self.adapter.present(physical);
-        let frame = self.adapter.sample(self.next_tick);
-        let started = Instant::now();
-        let answered = self.link.tick(&frame);
-        let tick_ns = started.elapsed().as_nanos() as u64;
-        self.board_logs();
-        let answer = answered.map_err(|e| self.link_failure(e))?;
-        self.world
-            .set_actuators(self.adapter.actuate(&answer.action))?;
-        Ok(Exchange {
-            sensors: frame.counts[..self.schema.sensors.len()].to_vec(),
-            actions: answer.action.counts[..self.schema.actuators.len()].to_vec(),
-            introspection: answer.introspection,
-            tick_ns,
-        })
+        Ok(false)
+    }
+
+    /// Reads robot `k`'s sensors and, if its firmware is powered, hands it
+    /// the frame and its action to the twin; then records its tick.
+    fn exchange(&mut self, k: usize, tick: u32, sim_s: f64) -> Result<(), RigError> {
+        // Every tick, powered or not: reading advances the sensors' noise.
+        let physical = self.world.sense_of(k)?;
+        let m = &mut self.robots[k];
+        let exchanged = if m.power.powered {
+            m.adapter.present(physical);
+            let frame = m.adapter.sample(self.next_tick);
+            let started = Instant::now();
+            let answered = m.link.tick(&frame);
+            let tick_ns = started.elapsed().as_nanos() as u64;
+            m.board_logs(self.next_tick);
+            let answer = answered.map_err(|e| self.link_failure(e))?;
+            let m = &mut self.robots[k];
+            self.world
+                .set_actuators_of(k, m.adapter.actuate(&answer.action))?;
+            Exchange {
+                sensors: frame.counts[..self.schema.sensors.len()].to_vec(),
+                actions: answer.action.counts[..self.schema.actuators.len()].to_vec(),
+                introspection: answer.introspection,
+                tick_ns,
+            }
+        } else {
+            self.world.set_actuators_of(k, ActuatorCommand::default())?;
+            Exchange::default()
+        };
+        let truth = self.world.ground_truth_of(k)?;
+        let m = &mut self.robots[k];
+        m.edges.observe(&truth, tick, &mut m.events);
+        let inside = exchanged.introspection.unwrap_or_default();
+        m.record = Some(TickRecord {
+            tick,
+            sim_s,
+            sensors: exchanged.sensors,
+            actions: exchanged.actions,
+            physiology: inside.physiology,
+            drives: inside.drives,
+            fuzz: inside.fuzz,
+            truth: Truth {
+                x_m: truth.pose.x_m,
+                y_m: truth.pose.y_m,
+                yaw_deg: truth.pose.yaw_deg,
+                soc: truth.soc,
+                contact: truth.circuit_closed,
+                pin_compression_m: truth.pins.map(|p| p.compression_m),
+                pin_force_n: truth.pins.map(|p| p.force_n),
+                charge_current_a: truth.charge_current_a,
+                battery_v: truth.battery_v,
+                station_state: truth.station.unwrap_or(StationState::Idle),
+                powered: m.power.powered,
+                dock_distance_m: truth.dock_frame_position_m[0]
+                    .hypot(truth.dock_frame_position_m[1]),
+            },
+        });
+        m.tick_ns = exchanged.tick_ns;
+        m.memory = if m.power.powered && tick.is_multiple_of(self.scenario.run.tick_hz) {
+            m.link.memory_health().map(MemoryFigures::from)
+        } else {
+            None
+        };
+        Ok(())
+    }
+}
+
+impl Member<'_> {
+    /// An event of this robot at `tick`.
+    fn event(&mut self, tick: u32, kind: EventKind) {
+        self.events.push(Event { tick, kind });
+    }
+
+    /// Moves the lines the board logged since the last call into the
+    /// events, at `tick`.
+    fn board_logs(&mut self, tick: u32) {
+        let logs = self.link.take_board_logs();
+        self.events.extend(logs.into_iter().map(|log| Event {
+            tick,
+            kind: EventKind::BoardLog(log),
+        }));
     }
 }
 

@@ -25,7 +25,8 @@ use crate::progress::{Progress, RunProgress};
 use crate::record::scene::Scene;
 use crate::record::telemetry::Mirror;
 use crate::record::{
-    self, ExpectationResult, ReportBuilder, RunMeta, Summary, SummaryBuilder, TelemetryWriter,
+    self, ExpectationResult, PopulationBuilder, PopulationSummary, ReportBuilder, RunMeta, Summary,
+    SummaryBuilder, TelemetryWriter,
 };
 use crate::scenario::Scenario;
 
@@ -230,21 +231,67 @@ fn check_summary_fields(scenario: &Scenario) -> Result<(), RigError> {
     Ok(())
 }
 
-/// Runs `scenario` over `link` and writes the outputs.
+/// What a run of a world's robots produced.
+#[derive(Clone, Debug)]
+pub struct PopulationOutcome {
+    /// Each robot's id and outcome, in the world's order.
+    pub robots: Vec<(String, RunOutcome)>,
+    /// What they did together, for a world that places its robots
+    /// (`[[world.robots]]`); `None` for the world of one.
+    pub population: Option<PopulationSummary>,
+}
+
+impl PopulationOutcome {
+    /// Whether every robot passed every expectation.
+    pub fn passed(&self) -> bool {
+        self.robots.iter().all(|(_, o)| o.passed)
+    }
+}
+
+/// Runs `scenario`, a world of one robot, over `link` and writes the
+/// outputs into `options.out_dir`.
 ///
 /// # Errors
-/// A [`RigError`] if the run cannot start, an output cannot be written, or
-/// the link fails (then after writing every output up to the last tick).
+/// A [`RigError`] if the scenario places robots (see [`run_population`]),
+/// the run cannot start, an output cannot be written, or the link fails
+/// (then after writing every output up to the last tick).
 pub fn run(
     scenario: &Scenario,
     link: &mut dyn Link,
     options: &RunOptions,
 ) -> Result<RunOutcome, RigError> {
+    if !scenario.world.robots.is_empty() {
+        return Err(RigError::Body(format!(
+            "{}: the scenario places robots ([[world.robots]]); run it as a population",
+            scenario.origin
+        )));
+    }
+    let mut outcome = run_population(scenario, vec![link], options)?;
+    Ok(outcome.robots.remove(0).1)
+}
+
+/// Runs `scenario` with one firmware link per robot, in the world's robot
+/// order, and writes the outputs: the world of one into `options.out_dir`;
+/// a world that places its robots into one folder per robot id there, with
+/// `population.json` beside them.
+///
+/// # Errors
+/// As [`run`]; also if a population is asked for a life file or the live
+/// view, which serve one robot.
+pub fn run_population<'a>(
+    scenario: &'a Scenario,
+    links: Vec<&'a mut dyn Link>,
+    options: &RunOptions,
+) -> Result<PopulationOutcome, RigError> {
     check_summary_fields(scenario)?;
-    std::fs::create_dir_all(&options.out_dir).map_err(|e| RigError::Output {
-        path: options.out_dir.clone(),
-        source: e,
-    })?;
+    let placed = !scenario.world.robots.is_empty();
+    if placed && (options.life.is_some() || options.watch.live.is_some()) {
+        return Err(RigError::Body(format!(
+            "{}: a life file and the live view serve one robot; a world with [[world.robots]] \
+             starts every robot newborn and is watched in its recordings",
+            scenario.origin
+        )));
+    }
     // A comparator keeps no organism life: its file is its own.
     let organism = scenario.run.controller == Controller::Organism;
     let life = match &options.life {
@@ -259,13 +306,53 @@ pub fn run(
             .transpose()?,
         None => None,
     };
-    let mut lockstep = Lockstep::new(scenario, link, life.as_ref())?;
+    let robots = links
+        .into_iter()
+        .map(|link| (link, life.as_ref()))
+        .collect();
+    let mut lockstep = Lockstep::new(scenario, robots)?;
+    let ids: Vec<String> = scenario
+        .world
+        .placements()
+        .into_iter()
+        .map(|p| p.id)
+        .collect();
+    let folders: Vec<PathBuf> = if placed {
+        ids.iter().map(|id| options.out_dir.join(id)).collect()
+    } else {
+        vec![options.out_dir.clone()]
+    };
+    for folder in &folders {
+        std::fs::create_dir_all(folder).map_err(|e| RigError::Output {
+            path: folder.clone(),
+            source: e,
+        })?;
+    }
     let mut served = (options.watch.live)
         .map(|addr| crate::live::serve(scenario, addr))
         .transpose()?;
-    let mirror = served.as_mut().and_then(|s| s.mirror.take());
-    let mut observers =
-        Observers::new(scenario, lockstep.schema(), options, life.as_ref(), mirror)?;
+    let mut mirror = served.as_mut().and_then(|s| s.mirror.take());
+    let mut observers = Vec::with_capacity(folders.len());
+    for folder in &folders {
+        let options = RunOptions {
+            out_dir: folder.clone(),
+            ..options.clone()
+        };
+        observers.push(Observers::new(
+            scenario,
+            lockstep.schema(),
+            &options,
+            life.as_ref(),
+            mirror.take(),
+        )?);
+    }
+    let mut population = placed.then(|| {
+        PopulationBuilder::new(
+            ids.len(),
+            f64::from(scenario.world.robot.chassis_radius_m),
+            scenario.run.tick_hz,
+        )
+    });
 
     let total_ticks = (scenario.run.duration_s * f64::from(scenario.run.tick_hz)).round() as u64;
     let mut progress = RunProgress::start(&options.progress, total_ticks);
@@ -285,7 +372,7 @@ pub fn run(
         if let Some(session) = served.as_mut().map(|s| &mut s.session) {
             let held = session.before_tick(lockstep.next_tick_s());
             for p in held.taken {
-                observers.schedule(&p);
+                observers[0].schedule(&p);
                 lockstep.schedule(p);
             }
             if held.was_paused {
@@ -294,9 +381,16 @@ pub fn run(
         }
         pace.wait(tick);
         match lockstep.tick() {
-            Ok(tick) => {
-                observers.observe(&tick)?;
-                progress.observe(tick.record, tick.events);
+            Ok(ticks) => {
+                for (observer, tick) in observers.iter_mut().zip(&ticks) {
+                    observer.observe(tick)?;
+                }
+                if let Some(population) = &mut population {
+                    population.observe(ticks.iter().map(|t| (t.record, t.events)));
+                }
+                if let Some(first) = ticks.first() {
+                    progress.observe(first.record, first.events);
+                }
             }
             Err(RigError::Link(e)) => {
                 link_failure = Some(e);
@@ -307,19 +401,42 @@ pub fn run(
     }
     progress.finish();
 
-    let end = lockstep.finish()?;
-    if let (Some(path), Some(blob)) = (&options.life, &end.life) {
+    let ends = lockstep.finish()?;
+    if let (Some(path), Some(blob)) = (&options.life, ends.first().and_then(|e| e.life.as_ref())) {
         crate::atomic_file::write(path, blob).map_err(|e| RigError::Output {
             path: path.clone(),
             source: e,
         })?;
     }
-    let outcome = observers.finish(scenario, options, &end, wall.elapsed().as_secs_f64())?;
+    let wall_s = wall.elapsed().as_secs_f64();
+    let mut outcomes = Vec::with_capacity(ids.len());
+    for (((observer, end), folder), id) in observers.into_iter().zip(&ends).zip(&folders).zip(ids) {
+        let options = RunOptions {
+            out_dir: folder.clone(),
+            ..options.clone()
+        };
+        outcomes.push((id, observer.finish(scenario, &options, end, wall_s)?));
+    }
+    let population = match population {
+        Some(population) => {
+            let lines: Vec<(&str, &Summary)> = outcomes
+                .iter()
+                .map(|(id, o)| (id.as_str(), &o.summary))
+                .collect();
+            let summary = population.finish(&lines);
+            summary.write(&options.out_dir.join("population.json"))?;
+            Some(summary)
+        }
+        None => None,
+    };
     if let Some(served) = &served {
         served.session.write(&options.out_dir)?;
     }
     match link_failure {
         Some(e) => Err(RigError::Link(e)),
-        None => Ok(outcome),
+        None => Ok(PopulationOutcome {
+            robots: outcomes,
+            population,
+        }),
     }
 }

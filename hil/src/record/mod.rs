@@ -33,6 +33,7 @@
 mod decimate;
 mod error;
 pub mod junit;
+pub mod population;
 pub mod report;
 pub mod scene;
 pub mod storyline;
@@ -41,6 +42,7 @@ pub mod telemetry;
 
 pub use error::RecordError;
 pub use junit::write_junit;
+pub use population::{PopulationBuilder, PopulationSummary};
 pub use report::ReportBuilder;
 pub use summary::{ExpectationResult, Summary, SummaryBuilder, TickNs};
 pub use telemetry::{RecordedFrame, Recording, RunMeta, TelemetryWriter, read_recording};

@@ -229,16 +229,7 @@ impl Summary {
 
     /// Writes `summary.json` (pretty, so diffs between runs read well).
     pub fn write(&self, path: &Path) -> Result<(), RecordError> {
-        let mut text = serde_json::to_string_pretty(self).map_err(|source| RecordError::Json {
-            path: path.to_path_buf(),
-            context: String::new(),
-            source,
-        })?;
-        text.push('\n');
-        std::fs::write(path, text).map_err(|source| RecordError::Io {
-            path: path.to_path_buf(),
-            source,
-        })
+        write_json(self, path)
     }
 
     /// Reads a `summary.json`.
@@ -592,6 +583,20 @@ impl SummaryBuilder {
             memory: self.memory,
         }
     }
+}
+
+/// Writes `value` as pretty JSON with a final newline.
+pub(super) fn write_json(value: &impl Serialize, path: &Path) -> Result<(), RecordError> {
+    let mut text = serde_json::to_string_pretty(value).map_err(|source| RecordError::Json {
+        path: path.to_path_buf(),
+        context: String::new(),
+        source,
+    })?;
+    text.push('\n');
+    std::fs::write(path, text).map_err(|source| RecordError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
 #[cfg(test)]

@@ -458,6 +458,26 @@ impl Scenario {
         Ok(config)
     }
 
+    /// [`Scenario::config`] for the robot numbered `k` of the world,
+    /// named `id`: the first robot's organism draws the
+    /// [`STREAM_ORGANISM`] stream, as the only robot does; every other's
+    /// its own stream, named by its id.
+    ///
+    /// # Errors
+    ///
+    /// As [`Scenario::config`].
+    pub fn robot_config<const S: usize, const A: usize>(
+        &self,
+        k: usize,
+        id: &str,
+    ) -> Result<OrganismConfig<S, A>, ScenarioError> {
+        let mut config = self.config()?;
+        if k > 0 {
+            config.seed = scenario_stream_seed(self.run.seed, &format!("{STREAM_ORGANISM}/{id}"));
+        }
+        Ok(config)
+    }
+
     /// The board wiring of the chosen body (reading and output per
     /// channel), index for index with [`Scenario::config`]'s schema.
     ///

@@ -72,6 +72,14 @@ pub enum WorldError {
         /// Comma-separated valid ids.
         known: String,
     },
+    /// A robot number past the world's robots.
+    #[error("no robot {robot}: the world holds {count} (numbered from 0)")]
+    UnknownRobot {
+        /// The number asked for.
+        robot: usize,
+        /// How many robots there are.
+        count: usize,
+    },
     /// A perturbation value is out of range (non-finite pose, SoC outside 0..1).
     #[error("perturbation `{what}` out of range: {reason}")]
     BadPerturbation {

@@ -1,12 +1,12 @@
-//! The robot's power train and the dock's power stage, stepped per substep.
+//! A robot's power train, stepped per substep against the dock's power stage.
 //!
 //! What it does: turns duty commands into wheel torques through the gearmotor
 //! model (`crate::motor`), drains the cell (`crate::battery`) with motor, logic and
 //! LED currents, and, while the pins close the charging circuit, solves the
 //! circuit between the station's CC/CV power stage and the cell through the
-//! contact resistance. The station controller steps with every substep on what
-//! its own ADCs would measure. It also integrates the MCU's and the body's
-//! first-order thermal models.
+//! contact resistance; it says what the station's own ADCs would measure, and
+//! the world steps the one station on the inputs of the robot on its pins.
+//! It also integrates the MCU's and the body's first-order thermal models.
 //!
 //! What it must not know: rapier, sensors, the firmware.
 //!
@@ -21,9 +21,8 @@ use crate::power_rail::{Rail, RailEvent};
 
 use super::config::{PowerConfig, RobotConfig};
 use super::error::WorldError;
-use super::station_port::StationPort;
 use crate::dock_circuit::{ChargerSource, ChargerStage, DockContact, charge_flow};
-use emergent_station::{StationConfig, StationInputs, StationState};
+use emergent_station::{SourceCommand, StationInputs};
 
 /// One substep's electrical picture (ground truth and sensor source).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -44,14 +43,12 @@ pub struct PowerSample {
     pub logic_w: f32,
 }
 
-/// Robot electrics plus the dock's power stage.
+/// A robot's electrics.
 #[derive(Debug, Clone)]
 pub struct PowerTrain {
     /// The cell.
     pub battery: Battery,
     motors: [Motor; 2],
-    /// The dock's controller.
-    pub station: StationPort,
     cfg: PowerConfig,
     /// Last substep's electrical picture.
     pub last: PowerSample,
@@ -78,7 +75,7 @@ fn battery_config(cfg: &PowerConfig, ambient_c: f32, soc: f32) -> BatteryConfig 
 }
 
 impl PowerTrain {
-    /// Builds cell, motors and station from the configuration.
+    /// Builds cell and motors from the configuration.
     pub fn new(cfg: &PowerConfig, robot: &RobotConfig, ambient_c: f32) -> Result<Self, WorldError> {
         let battery = Battery::new(battery_config(cfg, ambient_c, cfg.initial_soc))
             .map_err(WorldError::Battery)?;
@@ -91,7 +88,6 @@ impl PowerTrain {
         Ok(Self {
             battery,
             motors: [motor, motor],
-            station: StationPort::new(StationConfig::default()).map_err(WorldError::Station)?,
             cfg: cfg.clone(),
             last: PowerSample {
                 battery_v: v,
@@ -142,18 +138,22 @@ impl PowerTrain {
         }
     }
 
-    /// Advances the electrics by one substep. `contact` is the closed charging
-    /// loop, if the pins close it; `local_air_c` is the air around the robot,
-    /// `dock_block_c` the station's contact block. Returns a rail transition.
+    /// Advances the electrics by one substep against the station's output
+    /// `source`. `contact` is the closed charging loop, if the pins close
+    /// it; `local_air_c` is the air around the robot, `dock_block_c` the
+    /// station's contact block. Returns a rail transition and what the
+    /// station's ADCs would read of this robot's side of the contacts.
+    #[allow(clippy::too_many_arguments)]
     pub fn step(
         &mut self,
         dt_s: f32,
         led_level: f32,
+        source: SourceCommand,
         contact: Option<DockContact>,
         now_ms: u32,
         local_air_c: f32,
         dock_block_c: f32,
-    ) -> Option<RailEvent> {
+    ) -> (Option<RailEvent>, StationInputs) {
         let on = self.rail_on();
         let logic_a = if on {
             self.cfg.logic_current_a + self.cfg.led_current_a * led_level.clamp(0.0, 1.0)
@@ -166,7 +166,7 @@ impl PowerTrain {
         let load_a = (logic_a + motor_a).max(0.0);
         let regen_a = (logic_a + motor_a).min(0.0);
 
-        let source = ChargerSource::from(self.station.source());
+        let source = ChargerSource::from(source);
         let flow = charge_flow(
             source,
             ChargerStage::Healthy,
@@ -191,14 +191,12 @@ impl PowerTrain {
                 temperature_dc: (dock_block_c * 10.0) as i16,
             },
         };
-        self.station.step(inputs);
-
         let reading = match self
             .battery
             .step(f64::from(battery_current_a), f64::from(dt_s))
         {
             Ok(r) => r,
-            Err(_) => return None,
+            Err(_) => return (None, inputs),
         };
         self.last.battery_v = reading.terminal_v as f32;
         self.last.battery_current_a = battery_current_a;
@@ -223,7 +221,7 @@ impl PowerTrain {
             Some(RailEvent::Recovered) => self.recoveries += 1,
             None => {}
         }
-        reading.event
+        (reading.event, inputs)
     }
 
     /// Sets the state of charge (a caretaker swaps or drains the cell). The cell
@@ -235,10 +233,5 @@ impl PowerTrain {
         self.battery = battery;
         self.last.battery_v = self.battery.terminal_v(0.0) as f32;
         Ok(())
-    }
-
-    /// The station's state; `None` while mains is cut.
-    pub fn station_state(&self) -> Option<StationState> {
-        self.station.state()
     }
 }

@@ -38,6 +38,8 @@ pub struct StationPort {
     config: StationConfig,
     output: Option<StationOutput>,
     powered: bool,
+    /// Clicks so far (wrapping): each robot's microphone keeps its own
+    /// count of those it heard.
     clicks: u32,
     last_click_slot: u32,
 }
@@ -97,14 +99,14 @@ impl StationPort {
         let out = self.station.step(inputs);
         if out.source.enabled != before {
             // The output relay clicks whenever the stage switches.
-            self.clicks = self.clicks.saturating_add(1);
+            self.clicks = self.clicks.wrapping_add(1);
         }
         if let AudioMode::Click { interval_ms } = out.emitters.audio
             && interval_ms > 0
         {
             let slot = inputs.now_ms / u32::from(interval_ms);
             if slot != self.last_click_slot {
-                self.clicks = self.clicks.saturating_add(1);
+                self.clicks = self.clicks.wrapping_add(1);
             }
             self.last_click_slot = slot;
         }
@@ -141,18 +143,22 @@ impl StationPort {
         }
     }
 
-    /// Clicks since last taken, resetting the count (a microphone integrates them).
-    pub fn take_clicks(&mut self) -> u32 {
-        core::mem::take(&mut self.clicks)
+    /// Clicks since a listener last heard, `heard` being its count so far
+    /// (a microphone integrates them); brings the count up to date.
+    pub fn clicks_since(&self, heard: &mut u32) -> u32 {
+        let new = self.clicks.wrapping_sub(*heard);
+        *heard = self.clicks;
+        new
     }
 
-    /// Feeds the controller state into a hash.
-    pub fn hash_into(&self, h: &mut Fnv1a64) {
+    /// Feeds the controller state into a hash, with the clicks a listener
+    /// whose count is `heard` has yet to hear.
+    pub fn hash_into(&self, h: &mut Fnv1a64, heard: u32) {
         use core::hash::Hash;
         self.station.hash(h);
         self.output.hash(h);
         h.bool(self.powered);
-        h.u64(u64::from(self.clicks));
+        h.u64(u64::from(self.clicks.wrapping_sub(heard)));
         h.u64(u64::from(self.last_click_slot));
     }
 }

@@ -30,7 +30,7 @@ pub use dock::{BeamConfig, DockConfig, LureConfig, MagnetConfig, PinConfig, Soft
 pub use physics::{Fidelity, PhysicsConfig};
 pub use pose::{MountPose, PlanarPose};
 pub use power::PowerConfig;
-pub use robot::{BumperConfig, PadConfig, RobotConfig};
+pub use robot::{BumperConfig, PadConfig, RobotConfig, RobotPlacement};
 pub use sensors::{
     BeaconParams, ImuParams, InfraredParams, LightParams, McuTemperatureParams, MicParams,
     PowerMonitorParams, SensorKind, SensorMount, SensorsConfig, TemperatureParams, TofParams,
@@ -51,8 +51,11 @@ pub struct WorldConfig {
     pub physics: PhysicsConfig,
     /// Room, obstacles and ambient light.
     pub arena: ArenaConfig,
-    /// The robot body.
+    /// The robot body (every robot's).
     pub robot: RobotConfig,
+    /// The robots and their starts (`[[world.robots]]`); none places one
+    /// robot, [`ONLY_ROBOT`], at `robot.start`.
+    pub robots: Vec<RobotPlacement>,
     /// The charging dock.
     pub dock: DockConfig,
     /// Battery, loads and brownout thresholds.
@@ -61,7 +64,26 @@ pub struct WorldConfig {
     pub sensors: SensorsConfig,
 }
 
+/// Robots one world holds at most.
+pub const MAX_ROBOTS: usize = 16;
+
+/// The name of the only robot of a world that places none.
+pub const ONLY_ROBOT: &str = "robot";
+
 impl WorldConfig {
+    /// The robots this world holds, in order: `robots`, or the only robot
+    /// at `robot.start`.
+    pub fn placements(&self) -> Vec<RobotPlacement> {
+        if self.robots.is_empty() {
+            vec![RobotPlacement {
+                id: ONLY_ROBOT.into(),
+                start: self.robot.start,
+            }]
+        } else {
+            self.robots.clone()
+        }
+    }
+
     /// The dock's outline for this robot's chassis.
     pub fn dock_outline(&self) -> DockOutline {
         DockOutline::new(&self.dock, self.robot.chassis_radius_m)
@@ -97,11 +119,50 @@ impl WorldConfig {
             )?;
         }
         let rr = r.chassis_radius_m;
+        let placements = self.placements();
         check(
-            r.start.x_m.abs() + rr <= hx && r.start.y_m.abs() + rr <= hy,
-            "robot.start",
-            "the robot must start inside the arena walls",
+            placements.len() <= MAX_ROBOTS,
+            "robots",
+            "at most 16 robots share a world",
         )?;
+        check(
+            placements.len() == 1 || self.physics.fidelity == Fidelity::Reference,
+            "robots",
+            "several robots need the reference fidelity: the fast model solves a robot's \
+             contacts against fixed things only",
+        )?;
+        for (i, p) in placements.iter().enumerate() {
+            check(
+                p.start.is_finite(),
+                "robots",
+                "must give every robot a finite start",
+            )?;
+            check(
+                p.start.x_m.abs() + rr <= hx && p.start.y_m.abs() + rr <= hy,
+                if self.robots.is_empty() {
+                    "robot.start"
+                } else {
+                    "robots"
+                },
+                "the robot must start inside the arena walls",
+            )?;
+            check(
+                !p.id.is_empty()
+                    && p.id
+                        .chars()
+                        .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_'),
+                "robots",
+                "must name each robot with letters, digits, `-` and `_`",
+            )?;
+            for q in &placements[..i] {
+                check(q.id != p.id, "robots", "must not give two robots one id")?;
+                check(
+                    (p.start.x_m - q.start.x_m).hypot(p.start.y_m - q.start.y_m) >= 2.0 * rr,
+                    "robots",
+                    "must not start two robots inside each other",
+                )?;
+            }
+        }
         Ok(())
     }
 }

@@ -49,6 +49,23 @@ pub struct RobotConfig {
     pub bumper: BumperConfig,
     /// Charging pads on the nose.
     pub pads: PadConfig,
+    /// Start pose (of the only robot, when `[[world.robots]]` places none).
+    pub start: PlanarPose,
+    /// Luminous intensity of the status LED at full level, candela: what
+    /// another robot's light sensor sees of it.
+    pub led_intensity_cd: f32,
+    /// Height of the status LED above the floor, metres (it sits on the
+    /// shell's top, on the robot's axis).
+    pub led_height_m: f32,
+}
+
+/// One robot of a population: its name and where it starts. Every robot
+/// has the `[robot]` body.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotPlacement {
+    /// The robot's name: letters, digits, `-` and `_`; unique in the world.
+    pub id: String,
     /// Start pose.
     pub start: PlanarPose,
 }
@@ -74,6 +91,8 @@ impl Default for RobotConfig {
             bumper: BumperConfig::default(),
             pads: PadConfig::default(),
             start: PlanarPose::new(0.6, 0.0, 180.0),
+            led_intensity_cd: 0.5,
+            led_height_m: 0.075,
         }
     }
 }
@@ -192,6 +211,8 @@ impl RobotConfig {
         positive(self.pads.band_height_m, "robot.pads.band_height_m")?;
         non_negative(self.pads.centre_height_m, "robot.pads.centre_height_m")?;
         check(self.start.is_finite(), "robot.start", "must be finite")?;
+        non_negative(self.led_intensity_cd, "robot.led_intensity_cd")?;
+        positive(self.led_height_m, "robot.led_height_m")?;
         Ok(())
     }
 }

@@ -86,14 +86,19 @@ pub fn upright() -> Rotation {
 }
 
 impl RobotBody {
-    /// Builds the robot at its start pose.
+    /// Builds the robot at `start`.
     #[must_use = "the bodies are in the world, but their handles are only in the returned robot"]
-    pub fn build(cfg: &RobotConfig, fidelity: Fidelity, world: &mut PhysicsWorld) -> Self {
+    pub fn build(
+        cfg: &RobotConfig,
+        start: &PlanarPose,
+        fidelity: Fidelity,
+        world: &mut PhysicsWorld,
+    ) -> Self {
         let radius = cfg.chassis_radius_m;
         let half_h = 0.5 * cfg.chassis_height_m;
         // The chassis body origin sits at the shell's centre.
         let body_z = cfg.ground_clearance_m + half_h;
-        let pose = planar_to_pose(&cfg.start, body_z);
+        let pose = planar_to_pose(start, body_z);
 
         let chassis_mass = cfg.mass_kg - 2.0 * cfg.wheel_mass_kg;
         // Solid cylinder inertia: the battery and board fill the shell roughly evenly.
@@ -139,8 +144,12 @@ impl RobotBody {
             Fidelity::Reference => builder,
             Fidelity::Fast => builder.solver_groups(OneBody::unsolved()),
         };
-        let chassis_groups =
-            InteractionGroups::new(GROUP_CHASSIS, GROUP_STATIC, InteractionTestMode::And);
+        // The shell meets fixed things and other robots' shells.
+        let chassis_groups = InteractionGroups::new(
+            GROUP_CHASSIS,
+            GROUP_STATIC.union(GROUP_CHASSIS),
+            InteractionTestMode::And,
+        );
         let shell = world.insert_collider(
             solved(
                 ColliderBuilder::cylinder(half_h, radius)

@@ -71,6 +71,9 @@ impl LightSensor {
         }
         let led_cd = ctx.lures.led_intensity_cd * ctx.emission.led_level;
         lux += point_lux(ctx, at, normal, ctx.dock.emitter, led_cd);
+        for led in ctx.other_leds {
+            lux += point_lux(ctx, at, normal, led.at, led.cd);
+        }
         (lux * (1.0 + ctx.noise(s, self.p.relative_noise))).max(0.0)
     }
 }

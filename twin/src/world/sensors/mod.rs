@@ -32,7 +32,7 @@ use super::config::{LureConfig, MountPose, SensorKind, SensorMount};
 use super::dock::DockGeometry;
 use super::noise::{Fnv1a64, NoiseStream};
 use super::power::PowerSample;
-use super::robot::GROUP_STATIC;
+use super::robot::{GROUP_CHASSIS, GROUP_STATIC};
 use super::station_port::Emission;
 
 /// Physical unit of a channel.
@@ -84,8 +84,12 @@ pub struct SensorFrame {
 pub struct SenseContext<'a> {
     /// Rapier state (for ray casts).
     pub physics: &'a PhysicsWorld,
+    /// The reading robot's chassis body, which its own rays pass through.
+    pub own_body: RigidBodyHandle,
     /// Chassis pose.
     pub chassis: Pose,
+    /// The other robots' status LEDs.
+    pub other_leds: &'a [Glow],
     /// Chassis linear velocity at its body origin, m/s.
     pub linvel: Vector,
     /// Chassis angular velocity, rad/s.
@@ -128,7 +132,28 @@ pub struct SenseContext<'a> {
     pub noise_on: bool,
 }
 
+/// A point light another robot carries.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Glow {
+    /// Where it is, world frame.
+    pub at: Vector,
+    /// Its luminous intensity now, candela.
+    pub cd: f32,
+}
+
 impl SenseContext<'_> {
+    /// What a ray of this robot's sensors meets: fixed things and the other
+    /// robots' shells, never its own body.
+    pub fn sight(&self) -> QueryFilter<'static> {
+        QueryFilter::default()
+            .groups(InteractionGroups::new(
+                Group::ALL,
+                GROUP_STATIC.union(GROUP_CHASSIS),
+                InteractionTestMode::And,
+            ))
+            .exclude_rigid_body(self.own_body)
+    }
+
     /// World pose of a mount (its x axis is the sensor's axis).
     pub fn mount_pose(&self, m: &MountPose) -> Pose {
         let local = Pose::from_parts(
@@ -139,8 +164,7 @@ impl SenseContext<'_> {
         self.chassis * local
     }
 
-    /// Whether nothing fixed stands between two points (the robot never occludes
-    /// itself: its own colliders are not in the static group).
+    /// Whether nothing fixed and no other robot stands between two points.
     pub fn line_of_sight(&self, from: Vector, to: Vector) -> bool {
         let d = to - from;
         let len = d.length();
@@ -148,14 +172,9 @@ impl SenseContext<'_> {
             return true;
         }
         let ray = Ray::new(from, d / len);
-        let filter = QueryFilter::default().groups(InteractionGroups::new(
-            Group::ALL,
-            GROUP_STATIC,
-            InteractionTestMode::And,
-        ));
         // Stop short of the source: lamps and windows sit on or in a wall.
         self.physics
-            .cast_ray(&ray, (len - 0.01).max(0.0), true, filter)
+            .cast_ray(&ray, (len - 0.01).max(0.0), true, self.sight())
             .is_none()
     }
 

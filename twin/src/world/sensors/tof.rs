@@ -11,7 +11,6 @@ use rapier3d::prelude::*;
 use super::SenseContext;
 use crate::world::config::{MountPose, TofParams};
 use crate::world::noise::NoiseStream;
-use crate::world::robot::GROUP_STATIC;
 
 #[derive(Debug, Clone)]
 pub(super) struct Tof {
@@ -32,12 +31,10 @@ impl Tof {
         let pose = ctx.mount_pose(mount);
         let dir = pose.rotation * Vector::X;
         let ray = Ray::new(pose.translation, dir);
-        let filter = QueryFilter::default().groups(InteractionGroups::new(
-            Group::ALL,
-            GROUP_STATIC,
-            InteractionTestMode::And,
-        ));
-        match ctx.physics.cast_ray(&ray, self.p.max_range_m, true, filter) {
+        match ctx
+            .physics
+            .cast_ray(&ray, self.p.max_range_m, true, ctx.sight())
+        {
             Some((_, toi)) => {
                 let sigma = self.p.sigma_m + self.p.sigma_per_m * toi;
                 (toi + ctx.noise(s, sigma)).clamp(0.0, self.p.max_range_m)
