@@ -349,3 +349,57 @@ starts = [{{ x_m = 0.2, y_m = 0.1, yaw_deg = 180.0 }}, {{ x_m = 0.0, y_m = -0.1,
     assert_eq!(docker["homing_gain"].mean, 0.0);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_sweep_over_the_population_counts_what_the_robots_do_together() {
+    let (dir, _) = workspace("population");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let text = format!(
+        r#"
+[sweep]
+scenario = "{}"
+seeds = [6, 7]
+duration_s = 60
+
+[sweep.set]
+expectations = []
+
+[[axes]]
+key = "world.population"
+values = [1, 3]
+"#,
+        root.join("scenarios/first-life.toml").display()
+    );
+    let path = dir.join("population.toml");
+    std::fs::write(&path, text).expect("write sweep");
+    let file = SweepFile::load(&path).expect("valid sweep file");
+    let out = dir.join("out");
+    let outcome = sweep::sweep(&file, &options(&out, 2, Shard::ALL)).expect("sweep runs");
+    assert_eq!((outcome.finished, outcome.failed.len()), (4, 0));
+    let merged = sweep::merge(&[out], &dir.join("report")).expect("merges");
+    let groups = &merged.table.groups;
+    assert_eq!(groups.len(), 2);
+    for g in groups {
+        let robots = &g.axes[0].1;
+        let taken = g.figures.get("dock_taken_share").expect("the dock's share");
+        assert!((0.0..=1.0).contains(&taken.mean), "{robots}: {taken:?}");
+        assert!(g.figures.contains_key("robot_contacts_per_h"), "{robots}");
+        assert!(
+            g.figures.contains_key("self_docks_per_robot_alive_h"),
+            "{robots}"
+        );
+    }
+    let rows = Row::read_all(&dir.join("out")).expect("rows");
+    let robots: Vec<usize> = rows
+        .iter()
+        .map(|r| match &r.outcome {
+            Outcome::Finished {
+                population: Some(p),
+                ..
+            } => p.robots.len(),
+            other => panic!("{}: no population: {other:?}", r.id),
+        })
+        .collect();
+    assert_eq!(robots.iter().filter(|&&n| n == 3).count(), 2, "{robots:?}");
+    assert_eq!(robots.iter().filter(|&&n| n == 1).count(), 2, "{robots:?}");
+}

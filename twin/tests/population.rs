@@ -248,3 +248,87 @@ fn a_robot_past_the_last_is_an_error_not_a_panic() {
     );
     assert!(w.set_soc_of(1, 0.5).is_err_and(unknown));
 }
+
+#[test]
+fn a_drawn_population_starts_on_free_floor_the_same_for_the_same_seed() {
+    let cfg = WorldConfig {
+        population: 8,
+        ..WorldConfig::default()
+    };
+    let r = cfg.robot.chassis_radius_m;
+    let starts = |seed| match cfg.placements(seed) {
+        Ok(p) => p,
+        Err(e) => panic!("{e}"),
+    };
+    let (a, b) = (starts(4), starts(5));
+    assert_eq!(a, starts(4), "the same seed, the same starts");
+    assert_ne!(a, b, "another seed, other starts");
+    let ids: Vec<&str> = a.iter().map(|p| p.id.as_str()).collect();
+    assert_eq!(ids, ["r1", "r2", "r3", "r4", "r5", "r6", "r7", "r8"]);
+    assert_eq!(
+        a[0].start, cfg.robot.start,
+        "the first where the only robot would be"
+    );
+    for (i, p) in a.iter().enumerate() {
+        for q in &a[..i] {
+            let d = (p.start.x_m - q.start.x_m).hypot(p.start.y_m - q.start.y_m);
+            assert!(d > 2.0 * r, "{} and {} overlap ({d:.3} m)", p.id, q.id);
+        }
+        for o in &cfg.arena.obstacles {
+            let d = (p.start.x_m - o.pose.x_m).hypot(p.start.y_m - o.pose.y_m);
+            assert!(d > r + 0.1, "{} on obstacle {} ({d:.3} m)", p.id, o.id);
+        }
+        let d = (p.start.x_m - cfg.dock.pose.x_m).hypot(p.start.y_m - cfg.dock.pose.y_m);
+        assert!(d > r, "{} in the dock", p.id);
+    }
+    // The drawn population is the world's, and settles without a collision.
+    let mut w = world(cfg.clone(), 4);
+    assert_eq!(w.robot_count(), 8);
+    let _ = w.step(SUBSTEPS_PER_TICK * 10);
+    for k in 0..8 {
+        let t = truth(&w, k);
+        assert!(
+            t.bumper_force_n < 0.5,
+            "robot {k} starts pressed on something: {t:?}"
+        );
+    }
+}
+
+#[test]
+fn a_population_of_one_is_the_world_of_one_and_a_full_room_is_an_error() {
+    let one = WorldConfig {
+        population: 1,
+        ..WorldConfig::default()
+    };
+    let (mut a, mut b) = (world(WorldConfig::default(), 6), world(one, 6));
+    for w in [&mut a, &mut b] {
+        command(w, 0, 0.5, 0.4, 1.0);
+        let _ = w.step(SUBSTEPS_PER_TICK * 60);
+        let _ = w.sense();
+    }
+    assert_eq!(a.state_hash(), b.state_hash());
+
+    let mut crowded = WorldConfig {
+        population: 16,
+        ..WorldConfig::default()
+    };
+    crowded.arena.size_x_m = 0.8;
+    crowded.arena.size_y_m = 0.8;
+    crowded.dock.pose = PlanarPose::new(-0.2, 0.0, 0.0);
+    crowded.robot.start = PlanarPose::new(0.25, 0.0, 180.0);
+    crowded.arena.obstacles.clear();
+    crowded.arena.lights.clear();
+    let both = WorldConfig {
+        population: 2,
+        ..placed(&[("a", PlanarPose::new(0.0, 0.7, 0.0))])
+    };
+    for (cfg, why) in [(crowded, "no free floor"), (both, "leave it out")] {
+        match World::new(cfg, 1) {
+            Err(WorldError::Config(ConfigError::Invalid { key, reason })) => {
+                assert_eq!(key, "population", "{why}");
+                assert!(reason.contains(why), "{why}: {reason}");
+            }
+            other => panic!("{why}: {other:?}"),
+        }
+    }
+}

@@ -196,7 +196,7 @@ fn run(out: &mut Stdout, path: &Path, choices: RunChoices) -> Result<u8, RigErro
     let out_dir = choices
         .out_dir
         .unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
-    let robots = scenario.world.placements().len();
+    let robots = scenario.world.robot_ids().len();
     if robots > 1 && matches!(backend, Backend::Serial { .. }) {
         return Err(RigError::Backend(format!(
             "{}: one board on one serial port runs one robot's firmware, and the world holds {robots}",

@@ -260,9 +260,9 @@ pub fn run(
     link: &mut dyn Link,
     options: &RunOptions,
 ) -> Result<RunOutcome, RigError> {
-    if !scenario.world.robots.is_empty() {
+    if scenario.world.places_robots() {
         return Err(RigError::Body(format!(
-            "{}: the scenario places robots ([[world.robots]]); run it as a population",
+            "{}: the scenario places robots ([[world.robots]] or world.population); run it as a population",
             scenario.origin
         )));
     }
@@ -284,7 +284,7 @@ pub fn run_population<'a>(
     options: &RunOptions,
 ) -> Result<PopulationOutcome, RigError> {
     check_summary_fields(scenario)?;
-    let placed = !scenario.world.robots.is_empty();
+    let placed = scenario.world.places_robots();
     if placed && (options.life.is_some() || options.watch.live.is_some()) {
         return Err(RigError::Body(format!(
             "{}: a life file and the live view serve one robot; a world with [[world.robots]] \
@@ -311,12 +311,7 @@ pub fn run_population<'a>(
         .map(|link| (link, life.as_ref()))
         .collect();
     let mut lockstep = Lockstep::new(scenario, robots)?;
-    let ids: Vec<String> = scenario
-        .world
-        .placements()
-        .into_iter()
-        .map(|p| p.id)
-        .collect();
+    let ids = scenario.world.robot_ids();
     let folders: Vec<PathBuf> = if placed {
         ids.iter().map(|id| options.out_dir.join(id)).collect()
     } else {

@@ -22,6 +22,7 @@ use crate::body_adapter::{ACTUATORS, SENSORS};
 use crate::comparator::Controller;
 use crate::error::RigError;
 use crate::life::StartingLife;
+use crate::link::Link;
 use crate::lockstep::{self, Outputs, RunOptions, Watch};
 use crate::progress::Progress;
 use crate::record::{Summary, read_recording};
@@ -236,10 +237,22 @@ fn run_with_after_life(
     let _ = std::fs::remove_dir_all(dir);
     let life = dir.join("life.bin");
     let keep_life = sweep.history.is_some() || sweep.homing.is_some();
-    let mut link = native_link(scenario)?;
-    let outcome = lockstep::run(
+    if keep_life && scenario.world.places_robots() {
+        return Err(RigError::Body(format!(
+            "{}: the history probe and the homing trials follow one robot's life, and this world places several",
+            scenario.origin
+        )));
+    }
+    let robots = scenario.world.robot_ids().len();
+    let mut links = (0..robots)
+        .map(|_| native_link(scenario))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut outcome = lockstep::run_population(
         scenario,
-        &mut *link,
+        links
+            .iter_mut()
+            .map(|l| &mut **l as &mut dyn Link)
+            .collect(),
         &RunOptions {
             out_dir: dir.to_path_buf(),
             outputs: Outputs::SummaryOnly,
@@ -249,6 +262,7 @@ fn run_with_after_life(
             watch: Watch::default(),
         },
     )?;
+    let (_, first) = outcome.robots.swap_remove(0);
     let probe = match &sweep.history {
         Some(h) => Some(probe(scenario, h, &life, &dir.join("probe"), bar)?),
         None => None,
@@ -260,9 +274,10 @@ fn run_with_after_life(
     // The summary is in the row; the folder only held the run's files.
     let _ = std::fs::remove_dir_all(dir);
     Ok(Outcome::Finished {
-        summary: Box::new(outcome.summary),
+        summary: Box::new(first.summary),
         probe,
         homing,
+        population: outcome.population.map(Box::new),
     })
 }
 

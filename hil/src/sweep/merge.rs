@@ -18,6 +18,7 @@ use serde::{Deserialize, Serialize};
 use super::SweepError;
 use super::conditions;
 use super::row::{HomingTrials, Outcome, Row};
+use crate::record::PopulationSummary;
 use crate::record::report::{STYLE, colour, escape, strip_xml_decl};
 use crate::record::storyline::Storyline;
 use crate::record::summary::{DAY_S, HOUR_S};
@@ -108,7 +109,7 @@ impl Estimate {
 }
 
 /// The figures of the table, in column order: key, heading, unit note.
-pub const FIGURES: [(&str, &str); 24] = [
+pub const FIGURES: [(&str, &str); 28] = [
     ("survival", "survival (no brownout)"),
     ("alive_h", "time alive (h)"),
     ("rescues_per_day", "rescues / day"),
@@ -142,6 +143,16 @@ pub const FIGURES: [(&str, &str); 24] = [
         "homed from far after its life, learning forgotten (share)",
     ),
     ("homing_learned", "homed, life − life forgotten (share)"),
+    (
+        "dock_taken_share",
+        "dock taken by some robot (share of time)",
+    ),
+    ("robot_contacts_per_h", "contacts between robots / h"),
+    ("pushed_off_per_h", "robots pushed off the pins / h"),
+    (
+        "self_docks_per_robot_alive_h",
+        "self-docks / robot alive-hour, all robots",
+    ),
 ];
 
 /// One condition (with its axis values) over its seeds.
@@ -447,6 +458,43 @@ fn group(rows: &[&Row]) -> Group {
         shares(|t| {
             Some(HomingTrials::homed_share(&t.lived)? - HomingTrials::homed_share(&t.forgotten)?)
         }),
+    );
+    let populations: Vec<&PopulationSummary> = rows
+        .iter()
+        .filter_map(|r| match &r.outcome {
+            Outcome::Finished {
+                population: Some(p),
+                ..
+            } => Some(&**p),
+            _ => None,
+        })
+        .collect();
+    let together = |f: fn(&PopulationSummary) -> Option<f64>| {
+        Estimate::of(&populations.iter().filter_map(|p| f(p)).collect::<Vec<_>>())
+    };
+    fn per_hour(n: u32, p: &PopulationSummary) -> Option<f64> {
+        (p.sim_s > 0.0).then(|| f64::from(n) * HOUR_S / p.sim_s)
+    }
+    put(
+        "dock_taken_share",
+        together(|p| (p.sim_s > 0.0).then(|| p.dock_occupied_s / p.sim_s)).map(Estimate::fraction),
+    );
+    put(
+        "robot_contacts_per_h",
+        together(|p| per_hour(p.robot_contacts, p)).map(Estimate::non_negative),
+    );
+    put(
+        "pushed_off_per_h",
+        together(|p| per_hour(p.displacements, p)).map(Estimate::non_negative),
+    );
+    put(
+        "self_docks_per_robot_alive_h",
+        together(|p| {
+            let alive_h: f64 = p.robots.iter().map(|r| r.alive_s).sum::<f64>() / HOUR_S;
+            let docks: u32 = p.robots.iter().map(|r| r.self_docks).sum();
+            (alive_h > 0.0).then(|| f64::from(docks) / alive_h)
+        })
+        .map(Estimate::non_negative),
     );
 
     let hours = finished.iter().map(|s| s.sim_s).fold(0.0, f64::max) / HOUR_S;
@@ -883,6 +931,7 @@ mod tests {
                 summary: Box::new(summary),
                 probe: None,
                 homing: None,
+                population: None,
             },
         }
     }

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use super::SweepError;
 use super::plan::PlannedRun;
-use crate::record::Summary;
+use crate::record::{PopulationSummary, Summary};
 
 /// One run's result.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -44,6 +44,9 @@ pub enum Outcome {
         probe: Option<Vec<f32>>,
         /// The homing trials; absent without `[homing]`.
         homing: Option<HomingTrials>,
+        /// What the robots did together, for a world that places its
+        /// robots (then `summary` is the first robot's).
+        population: Option<Box<PopulationSummary>>,
     },
     /// It could not run or did not finish: an invalid scenario, a link or
     /// twin error, a panic.
@@ -108,17 +111,27 @@ struct RowFile {
     probe: Option<Vec<f32>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     homing: Option<HomingTrials>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    population: Option<Box<PopulationSummary>>,
 }
 
 impl From<Row> for RowFile {
     fn from(r: Row) -> RowFile {
-        let (status, error, summary, probe, homing) = match r.outcome {
+        let (status, error, summary, probe, homing, population) = match r.outcome {
             Outcome::Finished {
                 summary,
                 probe,
                 homing,
-            } => (Status::Finished, None, Some(summary), probe, homing),
-            Outcome::Failed { error } => (Status::Failed, Some(error), None, None, None),
+                population,
+            } => (
+                Status::Finished,
+                None,
+                Some(summary),
+                probe,
+                homing,
+                population,
+            ),
+            Outcome::Failed { error } => (Status::Failed, Some(error), None, None, None, None),
         };
         RowFile {
             index: r.index,
@@ -132,6 +145,7 @@ impl From<Row> for RowFile {
             summary,
             probe,
             homing,
+            population,
         }
     }
 }
@@ -145,6 +159,7 @@ impl TryFrom<RowFile> for Row {
                 summary,
                 probe: f.probe,
                 homing: f.homing,
+                population: f.population,
             },
             (Status::Failed, None, Some(error)) => Outcome::Failed { error },
             (Status::Finished, ..) => return Err("a finished row needs a summary and no error"),

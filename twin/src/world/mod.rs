@@ -106,7 +106,7 @@ pub struct World {
     dock: DockGeometry,
     /// The dock's controller, shared by every robot.
     station: StationPort,
-    /// In `cfg.placements()` order; never empty.
+    /// In `cfg.placements(seed)` order; never empty.
     robots: Vec<Robot>,
     blocker: Option<ColliderHandle>,
     substeps: u64,
@@ -167,7 +167,7 @@ impl World {
 
         let arena = Arena::build(&cfg.arena, &mut physics)?;
         let mut robots = Vec::new();
-        for (i, placement) in cfg.placements().into_iter().enumerate() {
+        for (i, placement) in cfg.placements(seed)?.into_iter().enumerate() {
             let body = RobotBody::build(
                 &cfg.robot,
                 &placement.start,

@@ -18,6 +18,7 @@ mod arena;
 mod checks;
 mod dock;
 mod physics;
+mod population;
 mod pose;
 mod power;
 mod robot;
@@ -54,8 +55,12 @@ pub struct WorldConfig {
     /// The robot body (every robot's).
     pub robot: RobotConfig,
     /// The robots and their starts (`[[world.robots]]`); none places one
-    /// robot, [`ONLY_ROBOT`], at `robot.start`.
+    /// robot, [`ONLY_ROBOT`], at `robot.start`, unless `population` does.
     pub robots: Vec<RobotPlacement>,
+    /// Robots the world places itself (instead of `robots`): `r1` at
+    /// `robot.start`, `r2`… at starts drawn from the world's seed on free
+    /// floor; 0 places none.
+    pub population: u32,
     /// The charging dock.
     pub dock: DockConfig,
     /// Battery, loads and brownout thresholds.
@@ -71,16 +76,39 @@ pub const MAX_ROBOTS: usize = 16;
 pub const ONLY_ROBOT: &str = "robot";
 
 impl WorldConfig {
-    /// The robots this world holds, in order: `robots`, or the only robot
-    /// at `robot.start`.
-    pub fn placements(&self) -> Vec<RobotPlacement> {
-        if self.robots.is_empty() {
-            vec![RobotPlacement {
+    /// Whether the world places its robots (`robots` or `population`),
+    /// rather than holding the only robot.
+    pub fn places_robots(&self) -> bool {
+        !self.robots.is_empty() || self.population > 0
+    }
+
+    /// The robots' ids, in order.
+    pub fn robot_ids(&self) -> Vec<String> {
+        if !self.robots.is_empty() {
+            self.robots.iter().map(|r| r.id.clone()).collect()
+        } else if self.population > 0 {
+            (1..=self.population as usize).map(population::id).collect()
+        } else {
+            vec![ONLY_ROBOT.into()]
+        }
+    }
+
+    /// The robots this world holds under `seed`, in order: `robots`, the
+    /// `population` it draws, or the only robot at `robot.start`.
+    ///
+    /// # Errors
+    /// [`ConfigError::Invalid`] on `population` if the room has no free
+    /// floor for so many.
+    pub fn placements(&self, seed: u64) -> Result<Vec<RobotPlacement>, ConfigError> {
+        if !self.robots.is_empty() {
+            Ok(self.robots.clone())
+        } else if self.population > 0 {
+            population::draw(self, seed)
+        } else {
+            Ok(vec![RobotPlacement {
                 id: ONLY_ROBOT.into(),
                 start: self.robot.start,
-            }]
-        } else {
-            self.robots.clone()
+            }])
         }
     }
 
@@ -119,18 +147,40 @@ impl WorldConfig {
             )?;
         }
         let rr = r.chassis_radius_m;
-        let placements = self.placements();
+        let count = self.robot_ids().len().max(self.population as usize);
         check(
-            placements.len() <= MAX_ROBOTS,
-            "robots",
+            self.robots.is_empty() || self.population == 0,
+            "population",
+            "places robots itself: leave it out where [[world.robots]] places them",
+        )?;
+        check(
+            count <= MAX_ROBOTS,
+            if self.population > 0 {
+                "population"
+            } else {
+                "robots"
+            },
             "at most 16 robots share a world",
         )?;
         check(
-            placements.len() == 1 || self.physics.fidelity == Fidelity::Reference,
-            "robots",
+            count == 1 || self.physics.fidelity == Fidelity::Reference,
+            if self.population > 0 {
+                "population"
+            } else {
+                "robots"
+            },
             "several robots need the reference fidelity: the fast model solves a robot's \
              contacts against fixed things only",
         )?;
+        // Drawn starts are free by construction; the seed draws them.
+        let placements = if self.population > 0 {
+            vec![RobotPlacement {
+                id: population::id(1),
+                start: self.robot.start,
+            }]
+        } else {
+            self.placements(0)?
+        };
         for (i, p) in placements.iter().enumerate() {
             check(
                 p.start.is_finite(),
