@@ -167,3 +167,31 @@ fn a_population_refuses_a_life_file_and_a_single_robot_run() {
     .expect_err("one link for two robots");
     assert!(err.to_string().contains("2 robots but 1"), "{err}");
 }
+
+#[test]
+fn an_expectation_that_names_a_robot_checks_that_robot_alone() {
+    let two = scenario(
+        "two-lives.toml",
+        10.0,
+        "\n[[expectations]]\nname = \"second flies\"\nrule = \"eventually robot.second.truth.x_m > 100 within [0, 10]\"\n",
+    );
+    let outcome = run(&two, &[Backend::Native, Backend::Native], &out_dir("named"));
+    let verdict = |k: usize| {
+        outcome.robots[k]
+            .1
+            .summary
+            .expectations
+            .iter()
+            .find(|e| e.name == "second flies")
+            .map(|e| e.passed)
+    };
+    assert_eq!(verdict(0), None, "the first robot's run is not checked");
+    assert_eq!(verdict(1), Some(false), "the second's is, and fails");
+    let count = |k: usize| outcome.robots[k].1.summary.expectations.len();
+    assert_eq!(
+        count(0) + 1,
+        count(1),
+        "every other expectation checks both"
+    );
+    assert!(!outcome.passed());
+}

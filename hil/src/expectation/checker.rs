@@ -482,6 +482,7 @@ mod tests {
             Ok(rule) => ExpectationSpec {
                 name: name.into(),
                 rule,
+                robot: None,
             },
             Err(e) => panic!("{rule}: {e}"),
         }

@@ -84,8 +84,10 @@ struct Observers {
 }
 
 impl Observers {
+    /// The observers of the robot `robot`'s run.
     fn new(
         scenario: &Scenario,
+        robot: &str,
         schema: &BodySchema<SENSORS, ACTUATORS>,
         options: &RunOptions,
         life: Option<&StartingLife>,
@@ -128,7 +130,15 @@ impl Observers {
                 run.tick_hz,
                 (f64::from(arena.size_x_m), f64::from(arena.size_y_m)),
             ),
-            checker: Checker::new(&scenario.expectations, &scenario.signal_names()),
+            checker: Checker::new(
+                &scenario
+                    .expectations
+                    .iter()
+                    .filter(|e| e.checks(robot))
+                    .cloned()
+                    .collect::<Vec<_>>(),
+                &scenario.signal_names(),
+            ),
         })
     }
 
@@ -328,13 +338,14 @@ pub fn run_population<'a>(
         .transpose()?;
     let mut mirror = served.as_mut().and_then(|s| s.mirror.take());
     let mut observers = Vec::with_capacity(folders.len());
-    for folder in &folders {
+    for (folder, id) in folders.iter().zip(&ids) {
         let options = RunOptions {
             out_dir: folder.clone(),
             ..options.clone()
         };
         observers.push(Observers::new(
             scenario,
+            id,
             lockstep.schema(),
             &options,
             life.as_ref(),

@@ -70,6 +70,7 @@ use crate::link::faults::FaultPlan;
 use crate::signals::SignalNames;
 use body::RawBody;
 use document::{Document, Seg};
+use error::list;
 use organism::RawOrganism;
 use run::RawRun;
 
@@ -90,6 +91,62 @@ pub struct ExpectationSpec {
     pub name: String,
     /// The parsed rule.
     pub rule: Expectation,
+    /// The robot whose run it checks, where its rule names one
+    /// (`robot.<id>.truth.soc`, `summary.robots.<id>.rescues`); `None`
+    /// checks every robot.
+    pub robot: Option<String>,
+}
+
+impl ExpectationSpec {
+    /// Whether it checks the run of the robot `id`.
+    pub fn checks(&self, id: &str) -> bool {
+        self.robot.as_deref().is_none_or(|r| r == id)
+    }
+}
+
+/// `rule` with its robot prefixes taken out (`robot.<id>.` before a
+/// signal, `robots.<id>.` after `summary.`), and the one robot they name;
+/// `Err` with the ids if they name more than one.
+fn robot_named(rule: &str) -> Result<(String, Option<String>), Vec<String>> {
+    let id_char = |c: char| c.is_ascii_alphanumeric() || c == '-' || c == '_';
+    let mut ids: Vec<String> = Vec::new();
+    let mut out = String::with_capacity(rule.len());
+    let mut rest = rule;
+    while !rest.is_empty() {
+        let starts_word = out
+            .chars()
+            .next_back()
+            .is_none_or(|c| !(id_char(c) || c == '.'));
+        let prefix = if out.ends_with("summary.") && rest.starts_with("robots.") {
+            Some("robots.")
+        } else if starts_word && rest.starts_with("robot.") {
+            Some("robot.")
+        } else {
+            None
+        };
+        if let Some(prefix) = prefix {
+            let after = &rest[prefix.len()..];
+            let len = after.find(|c: char| !id_char(c)).unwrap_or(after.len());
+            if len > 0 && after[len..].starts_with('.') {
+                let id = &after[..len];
+                if !ids.iter().any(|i| i == id) {
+                    ids.push(id.to_owned());
+                }
+                rest = &after[len + 1..];
+                continue;
+            }
+        }
+        let mut chars = rest.chars();
+        if let Some(c) = chars.next() {
+            out.push(c);
+        }
+        rest = chars.as_str();
+    }
+    match ids.len() {
+        0 => Ok((out, None)),
+        1 => Ok((out, ids.pop())),
+        _ => Err(ids),
+    }
 }
 
 /// A checked scenario.
@@ -200,6 +257,7 @@ fn resolve_expectations(
     doc: &Document<'_>,
     raw: &[RawExpectation],
     names: &SignalNames,
+    robots: &[String],
 ) -> Result<Vec<ExpectationSpec>, ScenarioError> {
     let mut out: Vec<ExpectationSpec> = Vec::with_capacity(raw.len());
     for (i, e) in raw.iter().enumerate() {
@@ -215,13 +273,40 @@ fn resolve_expectations(
                 .error(&name_path, format!("the name {:?} is used twice", e.name))
                 .with_hint("give each expectation its own name"));
         }
-        let rule = Expectation::parse(&e.rule).map_err(|pe| {
+        let (text, robot) = robot_named(&e.rule).map_err(|ids| {
+            doc.error(
+                &rule_path,
+                format!(
+                    "expectation {:?} names robots {}; a rule checks one robot's run",
+                    e.name,
+                    list(&ids)
+                ),
+            )
+            .with_hint("write one expectation per robot")
+        })?;
+        if let Some(id) = &robot
+            && !robots.contains(id)
+        {
+            return Err(doc
+                .error(
+                    &rule_path,
+                    format!(
+                        "expectation {:?} names robot `{id}`, which the world does not hold; robots: {}",
+                        e.name,
+                        list(robots)
+                    ),
+                )
+                .with_hint("robots are named by [[world.robots]] ids (r1, r2… for world.population)"));
+        }
+        let rule = Expectation::parse(&text).map_err(|pe| {
             // Point at the character inside the string when it is written
             // plainly (no escapes), else at the string.
             let span = doc.span(&rule_path);
             let offset = span.map(|s| {
                 let inner = s.start + 1;
-                let plain = doc.text.get(inner..inner + e.rule.len()) == Some(e.rule.as_str());
+                // A rule that names a robot was parsed without the name.
+                let plain = robot.is_none()
+                    && doc.text.get(inner..inner + e.rule.len()) == Some(e.rule.as_str());
                 if plain { inner + pe.position } else { s.start }
             });
             ScenarioError::from(InvalidValue {
@@ -252,6 +337,7 @@ fn resolve_expectations(
         out.push(ExpectationSpec {
             name: e.name.clone(),
             rule,
+            robot,
         });
     }
     Ok(out)
@@ -352,7 +438,8 @@ impl Scenario {
         }
         let perturbations = perturbation::resolve(&doc, &world, &sensors)?;
         let names = SignalNames::new(sensors, body.actuator_names());
-        let expectations = resolve_expectations(&doc, &raw.expectations, &names)?;
+        let expectations =
+            resolve_expectations(&doc, &raw.expectations, &names, &world.robot_ids())?;
         let faults = raw.faults.map(|f| f.resolve(&doc)).transpose()?;
         let source = canonical_source(text, origin, &name, run.seed, run.duration_s)?;
         Ok(Scenario {

@@ -564,6 +564,42 @@ fn expectations_are_parsed_and_checked_against_the_body() {
 }
 
 #[test]
+fn an_expectation_may_name_the_robot_it_checks() {
+    let robots = "[[world.robots]]\nid = \"a\"\nstart = { x_m = 0.5, y_m = 0.0, yaw_deg = 0.0 }\n\
+                  [[world.robots]]\nid = \"b-2\"\nstart = { x_m = 0.0, y_m = 0.5, yaw_deg = 0.0 }\n";
+    let s = parse(&with(&format!(
+        "{robots}[[expectations]]\nname = \"b charged\"\nrule = \"always robot.b-2.truth.soc >= 0.1 and robot.b-2.truth.soc <= 1\"\n\
+         [[expectations]]\nname = \"a rescued little\"\nrule = \"summary.robots.a.rescues <= 3\"\n\
+         [[expectations]]\nname = \"all\"\nrule = \"always truth.soc >= 0\"\n"
+    )));
+    let [b, a, all] = &s.expectations[..] else {
+        panic!("three expectations");
+    };
+    assert_eq!(b.robot.as_deref(), Some("b-2"));
+    assert_eq!(
+        b.rule.to_string(),
+        "always truth.soc >= 0.1 and truth.soc <= 1"
+    );
+    assert_eq!(a.robot.as_deref(), Some("a"));
+    assert_eq!(s.summary_fields(), ["rescues"]);
+    assert_eq!(all.robot, None);
+    assert!(all.checks("a") && all.checks("b-2") && a.checks("a") && !a.checks("b-2"));
+
+    let e = error(&with(&format!(
+        "{robots}[[expectations]]\nname = \"two\"\nrule = \"always robot.a.truth.soc >= robot.b-2.truth.soc\"\n"
+    )));
+    assert!(e.to_string().contains("names robots a, b-2"), "{e}");
+    let e = error(&with(&format!(
+        "{robots}[[expectations]]\nname = \"who\"\nrule = \"always robot.c.truth.soc >= 0\"\n"
+    )));
+    assert!(e.to_string().contains("robot `c`"), "{e}");
+    let e = error(&with(
+        "[[expectations]]\nname = \"alone\"\nrule = \"always robot.r2.truth.soc >= 0\"\n",
+    ));
+    assert!(e.to_string().contains("robots: robot"), "{e}");
+}
+
+#[test]
 fn a_bad_rule_names_its_expectation_and_the_position_in_the_rule() {
     let e = error(&with(
         "[[expectations]]\nname = \"soc sane\"\nrule = \"always truth.soc 0.5\"\n",
