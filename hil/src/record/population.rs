@@ -67,7 +67,8 @@ pub struct PopulationSummary {
 pub struct PopulationBuilder {
     touch_m: f64,
     dt_s: f64,
-    occupied_s: f64,
+    /// Ticks some robot was on the pins.
+    occupied_ticks: u64,
     sim_s: f64,
     contacts: u32,
     displacements: u32,
@@ -82,7 +83,7 @@ impl PopulationBuilder {
         Self {
             touch_m: 2.0 * radius_m + TOUCH_MARGIN_M,
             dt_s: 1.0 / f64::from(tick_hz.max(1)),
-            occupied_s: 0.0,
+            occupied_ticks: 0,
             sim_s: 0.0,
             contacts: 0,
             displacements: 0,
@@ -121,7 +122,7 @@ impl PopulationBuilder {
             }
         }
         if ticks.iter().any(|(r, _)| r.truth.contact) {
-            self.occupied_s += self.dt_s;
+            self.occupied_ticks += 1;
         }
         if let Some((r, _)) = ticks.first() {
             self.sim_s = r.sim_s + self.dt_s;
@@ -136,7 +137,7 @@ impl PopulationBuilder {
             seed: first.map_or(0, |s| s.seed),
             state_hash: first.map(|s| s.state_hash.clone()).unwrap_or_default(),
             sim_s: self.sim_s,
-            dock_occupied_s: self.occupied_s,
+            dock_occupied_s: self.occupied_ticks as f64 * self.dt_s,
             robot_contacts: self.contacts,
             displacements: self.displacements,
             robots: robots
