@@ -66,10 +66,10 @@ pub struct HomingTrials {
     pub lived: Vec<Option<f64>>,
     /// As a newborn, on the same trial seeds.
     pub newborn: Vec<Option<f64>>,
-    /// With the life, its learning forgotten
-    /// ([`crate::life::StartingLife::without_learning`]), on the same trial
-    /// seeds: what `lived` gains over this was learned. Empty in rows
-    /// written before this arm existed.
+    /// With the life, what it learned in the stores `[homing].forget`
+    /// names forgotten ([`crate::life::StartingLife::forgetting`]), on the
+    /// same trial seeds: what `lived` gains over this was learned there.
+    /// Empty in rows written before this arm existed.
     #[serde(default)]
     pub forgotten: Vec<Option<f64>>,
 }
