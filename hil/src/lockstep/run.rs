@@ -11,7 +11,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use emergent_firmware::schema::BodySchema;
-use emergent_twin::world::World;
+use emergent_twin::world::{PlanarPose, World};
 
 use super::{Lockstep, LockstepEnd, Tick};
 use crate::body_adapter::{ACTUATORS, SENSORS};
@@ -111,10 +111,17 @@ impl Observers {
                         .collect(),
                     initial_life: life.map(|l| l.blob.clone()),
                 };
+                let others: Vec<String> = scenario
+                    .world
+                    .robot_ids()
+                    .into_iter()
+                    .filter(|id| id != robot)
+                    .collect();
                 Some(TelemetryWriter::create(
                     &options.out_dir.join("telemetry.mcap"),
                     &meta,
-                    Scene::new(&scenario.world, &scenario.perturbations, run.tick_hz),
+                    Scene::new(&scenario.world, &scenario.perturbations, run.tick_hz)
+                        .with_others(&others),
                     mirror,
                 )?)
             }
@@ -149,8 +156,15 @@ impl Observers {
         }
     }
 
-    fn observe(&mut self, tick: &Tick<'_>) -> Result<(), RigError> {
+    /// One tick of this robot, with where the others are (in the world's
+    /// order, this robot left out).
+    fn observe(
+        &mut self,
+        tick: &Tick<'_>,
+        others: impl Iterator<Item = PlanarPose>,
+    ) -> Result<(), RigError> {
         if let Some(telemetry) = &mut self.telemetry {
+            telemetry.place_others(others);
             telemetry.tick(tick.record)?;
             telemetry.events(tick.events)?;
             self.report.observe(tick.record, tick.events);
@@ -295,10 +309,10 @@ pub fn run_population<'a>(
 ) -> Result<PopulationOutcome, RigError> {
     check_summary_fields(scenario)?;
     let placed = scenario.world.places_robots();
-    if placed && (options.life.is_some() || options.watch.live.is_some()) {
+    if placed && options.life.is_some() {
         return Err(RigError::Body(format!(
-            "{}: a life file and the live view serve one robot; a world with [[world.robots]] \
-             starts every robot newborn and is watched in its recordings",
+            "{}: a life file serves one robot; a world that places its robots starts every \
+             robot newborn",
             scenario.origin
         )));
     }
@@ -378,7 +392,9 @@ pub fn run_population<'a>(
         if let Some(session) = served.as_mut().map(|s| &mut s.session) {
             let held = session.before_tick(lockstep.next_tick_s());
             for p in held.taken {
-                observers[0].schedule(&p);
+                for observer in &mut observers {
+                    observer.schedule(&p);
+                }
                 lockstep.schedule(p);
             }
             if held.was_paused {
@@ -388,8 +404,16 @@ pub fn run_population<'a>(
         pace.wait(tick);
         match lockstep.tick() {
             Ok(ticks) => {
-                for (observer, tick) in observers.iter_mut().zip(&ticks) {
-                    observer.observe(tick)?;
+                for (k, (observer, tick)) in observers.iter_mut().zip(&ticks).enumerate() {
+                    let others = ticks
+                        .iter()
+                        .enumerate()
+                        .filter(|(j, _)| *j != k)
+                        .map(|(_, t)| {
+                            let truth = &t.record.truth;
+                            PlanarPose::new(truth.x_m, truth.y_m, truth.yaw_deg)
+                        });
+                    observer.observe(tick, others)?;
                 }
                 if let Some(population) = &mut population {
                     population.observe(ticks.iter().map(|t| (t.record, t.events)));

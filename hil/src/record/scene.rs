@@ -8,7 +8,8 @@
 //!   perturbation changes the layout (a light switched, an obstacle added,
 //!   moved or removed).
 //! - `/tf` (`foxglove.FrameTransforms`): `world` → `robot` every tick, from
-//!   the twin's ground truth.
+//!   the twin's ground truth; in a population, also `world` → `robot/<id>`
+//!   for each other robot, drawn in grey in its own frame.
 //! - `/truth/trail` (`foxglove.SceneUpdate`): the path driven, one line
 //!   entity per simulated second (every tick's position in it), so the
 //!   trajectory builds up in the 3D view without re-sending it.
@@ -17,9 +18,10 @@
 //! What it must not know: the loop, the file or the socket the messages go
 //! to. It turns the world's layout, tick records and events into messages.
 //!
-//! Invariants: every entity's frame is `world` or `robot`, and every tick's
-//! `/tf` carries `world` → `robot`, so each has a transform path to the
-//! root; messages are a pure function of the run (virtual time only).
+//! Invariants: every entity's frame is `world`, `robot` or another robot's,
+//! and every tick's `/tf` carries `world` to each of them, so each has a
+//! transform path to the root; messages are a pure function of the run
+//! (virtual time only).
 
 use emergent_twin::world::config::{LightConfig, ObstacleShape, PlanarPose, WorldConfig};
 use foxglove::messages::{
@@ -46,6 +48,8 @@ pub struct Scene {
     /// This second's positions, for `/truth/trail`.
     trail: Vec<Point3>,
     trail_second: u64,
+    /// The other robots of a population, by id, and where they are now.
+    others: Vec<(String, PlanarPose)>,
 }
 
 impl Scene {
@@ -58,6 +62,24 @@ impl Scene {
             tick_hz: tick_hz.max(1),
             trail: Vec::new(),
             trail_second: 0,
+            others: Vec::new(),
+        }
+    }
+
+    /// The same scene with the other robots of a population, `ids`, drawn
+    /// beside this one.
+    pub fn with_others(mut self, ids: &[String]) -> Self {
+        self.others = ids
+            .iter()
+            .map(|id| (id.clone(), PlanarPose::default()))
+            .collect();
+        self
+    }
+
+    /// Where the other robots are this tick, in [`Scene::with_others`] order.
+    pub fn place_others(&mut self, poses: impl IntoIterator<Item = PlanarPose>) {
+        for ((_, at), pose) in self.others.iter_mut().zip(poses) {
+            *at = pose;
         }
     }
 
@@ -65,7 +87,16 @@ impl Scene {
     pub fn layout(&self, tick: u32) -> SceneUpdate {
         let stamp = self.stamp(tick);
         let w = &self.world;
-        let mut entities = vec![self.arena(stamp), self.dock(stamp), self.robot(stamp)];
+        let mut entities = vec![
+            self.arena(stamp),
+            self.dock(stamp),
+            self.robot(stamp, ROBOT_FRAME, ROBOT),
+        ];
+        entities.extend(
+            self.others
+                .iter()
+                .map(|(id, _)| self.robot(stamp, &other_frame(id), OTHER)),
+        );
         entities.extend(w.arena.obstacles.iter().map(|o| {
             let mut e = entity(stamp, WORLD_FRAME, &format!("obstacle/{}", o.id));
             match o.shape {
@@ -112,25 +143,35 @@ impl Scene {
         changed.then(|| self.layout(tick))
     }
 
-    /// `world` → `robot` at this tick.
+    /// `world` → `robot` at this tick, and to each other robot's frame.
     pub fn transforms(&self, r: &TickRecord) -> FrameTransforms {
-        let pose = PlanarPose {
+        let own = PlanarPose {
             x_m: r.truth.x_m,
             y_m: r.truth.y_m,
             yaw_deg: r.truth.yaw_deg,
         };
-        let Pose {
-            position,
-            orientation,
-        } = planar(&pose, 0.0);
-        FrameTransforms {
-            transforms: vec![FrameTransform {
-                timestamp: Some(self.stamp(r.tick)),
+        let stamp = self.stamp(r.tick);
+        let transform = |frame: String, pose: &PlanarPose| {
+            let Pose {
+                position,
+                orientation,
+            } = planar(pose, 0.0);
+            FrameTransform {
+                timestamp: Some(stamp),
                 parent_frame_id: WORLD_FRAME.into(),
-                child_frame_id: ROBOT_FRAME.into(),
+                child_frame_id: frame,
                 translation: position,
                 rotation: orientation,
-            }],
+            }
+        };
+        FrameTransforms {
+            transforms: core::iter::once(transform(ROBOT_FRAME.into(), &own))
+                .chain(
+                    self.others
+                        .iter()
+                        .map(|(id, pose)| transform(other_frame(id), pose)),
+                )
+                .collect(),
         }
     }
 
@@ -275,9 +316,9 @@ impl Scene {
         e
     }
 
-    fn robot(&self, stamp: Timestamp) -> SceneEntity {
+    fn robot(&self, stamp: Timestamp, frame: &str, colour: Color) -> SceneEntity {
         let r = &self.world.robot;
-        let mut e = entity(stamp, ROBOT_FRAME, "robot");
+        let mut e = entity(stamp, frame, frame);
         let (radius, height) = (r.chassis_radius_m, r.chassis_height_m);
         let bottom = r.ground_clearance_m;
         e.cylinders.push(CylinderPrimitive {
@@ -285,7 +326,7 @@ impl Scene {
             size: Some(vector(2.0 * radius, 2.0 * radius, height)),
             bottom_scale: 1.0,
             top_scale: 1.0,
-            color: Some(ROBOT),
+            color: Some(colour),
         });
         e.cubes.push(CubePrimitive {
             pose: Some(at(radius * 0.7, 0.0, bottom + height + 0.005, 0.0)),
@@ -294,6 +335,11 @@ impl Scene {
         });
         e
     }
+}
+
+/// The frame another robot of a population is drawn in.
+fn other_frame(id: &str) -> String {
+    format!("{ROBOT_FRAME}/{id}")
 }
 
 /// Applies a layout change to `world`; whether the layout changed.
@@ -388,6 +434,7 @@ const PIN: Color = rgba(0.85, 0.65, 0.1, 1.0);
 const BEACON: Color = rgba(1.0, 0.1, 0.1, 1.0);
 const ROBOT: Color = rgba(0.2, 0.6, 0.3, 1.0);
 const NOSE: Color = rgba(0.95, 0.95, 0.95, 1.0);
+const OTHER: Color = rgba(0.5, 0.5, 0.55, 1.0);
 const TRAIL: Color = rgba(0.9, 0.3, 0.1, 0.8);
 const LIGHT_ON: Color = rgba(1.0, 0.9, 0.3, 1.0);
 const LIGHT_OFF: Color = rgba(0.3, 0.3, 0.3, 1.0);
@@ -446,6 +493,30 @@ mod tests {
             .expect("dock");
         assert!(dock.cubes.len() >= 6, "walls: {}", dock.cubes.len());
         assert_eq!(dock.spheres.len(), 3, "two pins and the beacon");
+    }
+
+    #[test]
+    fn the_other_robots_of_a_population_are_drawn_where_they_are() {
+        let mut scene = Scene::new(&world(), &[], 20).with_others(&["b".into(), "c".into()]);
+        scene.place_others([
+            PlanarPose::new(0.5, 0.2, 90.0),
+            PlanarPose::new(-0.3, 0.0, 0.0),
+        ]);
+        let layout = scene.layout(0);
+        let tf = scene.transforms(&record(0, 0.1));
+        for (id, x) in [("robot/b", 0.5), ("robot/c", -0.3)] {
+            let drawn = layout.entities.iter().find(|e| e.id == id).expect(id);
+            assert_eq!(drawn.frame_id, id);
+            let t = tf
+                .transforms
+                .iter()
+                .find(|t| t.child_frame_id == id)
+                .expect("a transform to it");
+            assert_eq!(t.parent_frame_id, WORLD_FRAME);
+            let at = t.translation.as_ref().expect("translation");
+            assert!((at.x - x).abs() < 1e-6, "{id} at {at:?}");
+        }
+        assert_eq!(tf.transforms.len(), 3);
     }
 
     #[test]

@@ -695,6 +695,15 @@ impl TelemetryWriter {
         Ok(())
     }
 
+    /// Where the other robots of a population are this tick, for the next
+    /// [`TelemetryWriter::tick`]'s transforms.
+    pub fn place_others(
+        &mut self,
+        poses: impl IntoIterator<Item = emergent_twin::world::PlanarPose>,
+    ) {
+        self.scene.place_others(poses);
+    }
+
     /// Takes a perturbation added during the run into the scene's layout.
     pub fn schedule(&mut self, p: crate::scenario::Perturbation) {
         self.scene.schedule(p);
