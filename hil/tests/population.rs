@@ -195,3 +195,28 @@ fn an_expectation_that_names_a_robot_checks_that_robot_alone() {
     );
     assert!(!outcome.passed());
 }
+
+#[test]
+fn a_perturbation_that_names_a_robot_acts_on_that_robot() {
+    let two = scenario(
+        "two-lives.toml",
+        5.0,
+        "\n[[perturbations]]\nat_s = 1\naction = \"set_soc\"\nsoc = 0.05\nrobot = \"second\"\n",
+    );
+    let outcome = run(
+        &two,
+        &[Backend::Native, Backend::Native],
+        &out_dir("perturbed"),
+    );
+    let min_soc = |k: usize| outcome.robots[k].1.summary.min_soc;
+    assert!(
+        min_soc(0) > 0.3,
+        "the first robot keeps its charge: {}",
+        min_soc(0)
+    );
+    assert!(
+        min_soc(1) < 0.06,
+        "the second's was drained: {}",
+        min_soc(1)
+    );
+}

@@ -101,6 +101,8 @@ pub struct Lockstep<'a> {
     perturbations: Schedule,
     /// In the world's robot order; never empty.
     robots: Vec<Member<'a>>,
+    /// The robots' ids, in the same order.
+    ids: Vec<String>,
     /// The next tick's number.
     next_tick: u32,
     /// The last tick begun, for the boards' last words.
@@ -202,6 +204,7 @@ impl<'a> Lockstep<'a> {
             world,
             perturbations: Schedule::new(&scenario.perturbations),
             robots: members,
+            ids,
             next_tick: 0,
             last_tick: 0,
             delivered: false,
@@ -332,20 +335,33 @@ impl<'a> Lockstep<'a> {
         self.perturbations.add(p);
     }
 
-    /// Applies the perturbations due by `sim_s`: to the world, or to the
-    /// first robot where one acts on a robot; every robot's log has it.
+    /// Applies the perturbations due by `sim_s`: to the world, logged for
+    /// every robot, or to the robot one names (the first by default),
+    /// logged for it.
     fn perturb(&mut self, sim_s: f64) -> Result<(), RigError> {
         while let Some(p) = self.perturbations.due(sim_s) {
+            let k = match &p.robot {
+                Some(id) => self.ids.iter().position(|i| i == id).ok_or_else(|| {
+                    RigError::Body(format!(
+                        "a perturbation names robot `{id}`, which is not in the world"
+                    ))
+                })?,
+                None => 0,
+            };
             apply(
                 &mut self.world,
-                &mut self.robots[0].adapter,
+                k,
+                &mut self.robots[k].adapter,
                 &self.schema,
                 &p.action,
             )?;
             let what = describe(&p.action);
             let tick = self.next_tick;
-            for m in &mut self.robots {
-                m.event(tick, EventKind::Perturbation { what: what.clone() });
+            let on_one = p.action.acts_on_a_robot();
+            for (j, m) in self.robots.iter_mut().enumerate() {
+                if !on_one || j == k {
+                    m.event(tick, EventKind::Perturbation { what: what.clone() });
+                }
             }
         }
         Ok(())

@@ -13,18 +13,20 @@ use crate::body_adapter::{ACTUATORS, BodyAdapter, SENSORS};
 use crate::error::RigError;
 use crate::scenario::PerturbationAction;
 
-/// Applies one perturbation to the world or the body adapter.
+/// Applies one perturbation to the world, or to the robot numbered
+/// `robot` and its body adapter.
 pub(super) fn apply(
     world: &mut World,
+    robot: usize,
     adapter: &mut BodyAdapter,
     schema: &BodySchema<SENSORS, ACTUATORS>,
     action: &PerturbationAction,
 ) -> Result<(), RigError> {
     match action {
         PerturbationAction::MoveRobot { x_m, y_m, yaw_deg } => {
-            world.teleport_robot(PlanarPose::new(*x_m, *y_m, *yaw_deg))?
+            world.teleport_robot_of(robot, PlanarPose::new(*x_m, *y_m, *yaw_deg))?
         }
-        PerturbationAction::SetSoc { soc } => world.set_soc(*soc)?,
+        PerturbationAction::SetSoc { soc } => world.set_soc_of(robot, *soc)?,
         PerturbationAction::BlockDock { blocked } => world.block_dock(*blocked),
         PerturbationAction::SwitchLight { id, on } => world.set_light(id, *on)?,
         PerturbationAction::MaskChannel { channel, masked } => {

@@ -524,6 +524,7 @@ mod tests {
         let world = world();
         let lamp = world.arena.lights[0].id.clone();
         let switch = Perturbation {
+            robot: None,
             at_s: 2.0,
             action: PerturbationAction::SwitchLight {
                 id: lamp.clone(),

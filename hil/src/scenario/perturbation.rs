@@ -10,6 +10,12 @@
 //! action = "switch_light"
 //! id = "lamp"
 //! on = false
+//!
+//! [[perturbations]]
+//! at_s = 600
+//! action = "set_soc"
+//! soc = 0.1
+//! robot = "second"          # of a population; default the first robot
 //! ```
 //!
 //! What it must not know: how the loop applies them to the twin.
@@ -33,8 +39,21 @@ use super::error::{ScenarioError, list};
 pub struct Perturbation {
     /// When, seconds of virtual time.
     pub at_s: f64,
+    /// The robot a robot's perturbation acts on (`move_robot`, `set_soc`,
+    /// `mask_channel`), by id; `None` for the first robot, or the world.
+    pub robot: Option<String>,
     /// What.
     pub action: PerturbationAction,
+}
+
+impl PerturbationAction {
+    /// Whether it acts on one robot rather than on the world.
+    pub fn acts_on_a_robot(&self) -> bool {
+        matches!(
+            self,
+            Self::MoveRobot { .. } | Self::SetSoc { .. } | Self::MaskChannel { .. }
+        )
+    }
 }
 
 /// What a perturbation does.
@@ -188,8 +207,20 @@ pub(crate) fn resolve(
                 .error(&at_path, format!("{at_s} must be zero or more seconds"))
                 .with_hint("perturbation times are seconds of virtual time from the start"));
         }
+        let robot_path = [base[0], Seg::Index(i), Seg::Key("robot")];
+        let robot = t
+            .iter()
+            .find(|(k, _)| k.get_ref() == "robot")
+            .map(|(_, v)| {
+                String::deserialize(ValueDeserializer::from(v.clone()))
+                    .map_err(|e| doc.serde_error(&robot_path, e))
+            })
+            .transpose()?;
         let mut rest = toml::de::DeTable::new();
-        for (k, v) in t.iter().filter(|(k, _)| k.get_ref() != "at_s") {
+        for (k, v) in t
+            .iter()
+            .filter(|(k, _)| k.get_ref() != "at_s" && k.get_ref() != "robot")
+        {
             rest.insert(k.clone(), v.clone());
         }
         let value = toml::Spanned::new(item.span(), DeValue::Table(rest));
@@ -200,7 +231,35 @@ pub(crate) fn resolve(
                     list(&ACTIONS)
                 ))
             })?;
-        read.push((i, Perturbation { at_s, action }));
+        if let Some(id) = &robot {
+            if !action.acts_on_a_robot() {
+                return Err(doc
+                    .error(
+                        &robot_path,
+                        "names a robot, but this perturbation acts on the world".to_owned(),
+                    )
+                    .with_hint("only move_robot, set_soc and mask_channel act on one robot"));
+            }
+            let robots = world.robot_ids();
+            if !robots.contains(id) {
+                return Err(doc
+                    .error(
+                        &robot_path,
+                        format!("no robot `{id}`; robots: {}", list(&robots)),
+                    )
+                    .with_hint(
+                        "robots are named by [[world.robots]] ids (r1, r2… for world.population)",
+                    ));
+            }
+        }
+        read.push((
+            i,
+            Perturbation {
+                at_s,
+                robot,
+                action,
+            },
+        ));
     }
     // Stable: equal times keep file order, which is the order they apply in.
     read.sort_by(|a, b| a.1.at_s.total_cmp(&b.1.at_s));

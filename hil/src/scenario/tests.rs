@@ -600,6 +600,26 @@ fn an_expectation_may_name_the_robot_it_checks() {
 }
 
 #[test]
+fn a_perturbation_of_a_robot_may_name_it_and_one_of_the_world_may_not() {
+    let robots = "[[world.robots]]\nid = \"a\"\nstart = { x_m = 0.5, y_m = 0.0, yaw_deg = 0.0 }\n\
+                  [[world.robots]]\nid = \"b\"\nstart = { x_m = 0.0, y_m = 0.5, yaw_deg = 0.0 }\n";
+    let s = parse(&with(&format!(
+        "{robots}[[perturbations]]\nat_s = 1\naction = \"set_soc\"\nsoc = 0.2\nrobot = \"b\"\n\
+         [[perturbations]]\nat_s = 2\naction = \"set_soc\"\nsoc = 0.3\n"
+    )));
+    assert_eq!(s.perturbations[0].robot.as_deref(), Some("b"));
+    assert_eq!(s.perturbations[1].robot, None);
+    let e = error(&with(&format!(
+        "{robots}[[perturbations]]\nat_s = 1\naction = \"station_power\"\non = false\nrobot = \"b\"\n"
+    )));
+    assert!(e.to_string().contains("acts on the world"), "{e}");
+    let e = error(&with(&format!(
+        "{robots}[[perturbations]]\nat_s = 1\naction = \"set_soc\"\nsoc = 0.2\nrobot = \"z\"\n"
+    )));
+    assert!(e.to_string().contains("no robot `z`; robots: a, b"), "{e}");
+}
+
+#[test]
 fn a_bad_rule_names_its_expectation_and_the_position_in_the_rule() {
     let e = error(&with(
         "[[expectations]]\nname = \"soc sane\"\nrule = \"always truth.soc 0.5\"\n",
@@ -811,6 +831,7 @@ fn the_module_doc_example_is_a_valid_scenario() {
 fn a_perturbation_added_to_a_schedule_goes_where_a_scenario_would_put_it() {
     use super::perturbation::Schedule;
     let at = |at_s: f64, soc: f32| Perturbation {
+        robot: None,
         at_s,
         action: PerturbationAction::SetSoc { soc },
     };
