@@ -1,21 +1,24 @@
 //! The lockstep: one control tick at a time, in virtual time.
 //!
-//! A [`Lockstep`] is one run's loop state: the twin, the body adapter, the
-//! firmware's link, the power state, the schedule of perturbations and the
-//! edges seen so far. Each [`Lockstep::tick`]: scheduled perturbations
-//! apply; the twin steps `physics_hz / tick_hz` substeps; a brownout cuts
-//! the firmware's power and a recovery boots it (restoring its flash
-//! snapshot); a rescue policy may help a dead robot; a powered firmware is
-//! handed the sensor frame its own drivers read from the virtual
-//! peripherals, and its action goes back through its motor and LED drivers
-//! into the twin; dock contacts and collisions are edge-detected from
-//! ground truth. The tick returns its [`TickRecord`] and [`Event`]s. What
-//! the board logged goes into the events of the tick it arrived in (after
-//! the configure, a boot or the tick's exchange).
+//! A [`Lockstep`] is one run's loop state: the twin, and for each of its
+//! robots the body adapter, the firmware's link, the power state and the
+//! edges seen so far; the schedule of perturbations. Each
+//! [`Lockstep::tick`]: scheduled perturbations apply; the twin steps
+//! `physics_hz / tick_hz` substeps, all robots together; a brownout cuts a
+//! firmware's power and a recovery boots it (restoring its flash
+//! snapshot); a rescue policy may help a dead robot; every powered
+//! firmware is handed the sensor frame of the same instant that its own
+//! drivers read from the virtual peripherals, and its action goes back
+//! through its motor and LED drivers into the twin; dock contacts and
+//! collisions are edge-detected from ground truth. The tick returns each
+//! robot's [`TickRecord`] and [`Event`]s. What a board logged goes into
+//! the events of the tick it arrived in (after the configure, a boot or
+//! the tick's exchange).
 //!
-//! [`run`] is the driver: it ticks a lockstep over the scenario's length,
-//! feeds every tick to the observers (telemetry, summary, report,
-//! expectations) and the progress, and writes the outputs. Beside this
+//! [`run`] and [`run_population`] are the driver: they tick a lockstep
+//! over the scenario's length, feed every robot's tick to its observers
+//! (telemetry, summary, report, expectations) and the population's, and
+//! write the outputs. Beside this
 //! file: `perturbations.rs` (the schedule and what each one does),
 //! `power.rs` (powered, dark since when, the newborn life) and `run.rs`
 //! (the driver and its observers).
@@ -26,9 +29,10 @@
 //!
 //! Invariants: the same scenario and seed give the same records, bit for
 //! bit, whatever the speed of the machine (but for the tick a board's log
-//! line lands in, which a serial line's timing may shift by one); a link
-//! that fails mid-run still leaves all four outputs, complete up to the
-//! last tick done, and the run then returns the link's error.
+//! line lands in, which a serial line's timing may shift by one); a world
+//! of one runs as it did before populations; a link that fails mid-run
+//! still leaves all four outputs, complete up to the last tick done, and
+//! the run then returns the link's error.
 
 mod perturbations;
 mod power;

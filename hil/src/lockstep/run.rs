@@ -1,6 +1,7 @@
 //! A whole run: the driver that ticks a [`Lockstep`] over the scenario's
-//! length, the observers that see every tick (telemetry, summary, report,
-//! expectations), progress, and the outputs.
+//! length, each robot's observers that see its every tick (telemetry,
+//! summary, report, expectations), the population's, progress, and the
+//! outputs.
 //!
 //! What it must not know: what happens inside a tick. Invariant: a link
 //! that fails mid-run still leaves all four outputs, complete up to the
