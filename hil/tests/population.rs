@@ -129,7 +129,7 @@ fn one_robot_on_the_board_emulator_beside_a_native_one_is_both_native() {
 }
 
 #[test]
-fn a_population_refuses_a_life_file_and_a_single_robot_run() {
+fn a_population_refuses_a_single_robot_run_and_too_few_links() {
     let two = scenario("two-lives.toml", 5.0, "");
     let mut link = open_link(&two, &Backend::Native, None).expect("link");
     let err = lockstep::run(
@@ -139,18 +139,6 @@ fn a_population_refuses_a_life_file_and_a_single_robot_run() {
     )
     .expect_err("a population is not a run of one");
     assert!(err.to_string().contains("[[world.robots]]"), "{err}");
-
-    let mut opened: Vec<_> = (0..2)
-        .map(|_| open_link(&two, &Backend::Native, None).expect("link"))
-        .collect();
-    let links: Vec<&mut dyn Link> = opened
-        .iter_mut()
-        .map(|o| &mut *o.link as &mut dyn Link)
-        .collect();
-    let mut with_life = options(&out_dir("life"), Outputs::SummaryOnly);
-    with_life.life = Some(out_dir("life").join("life.bin"));
-    let err = lockstep::run_population(&two, links, &with_life).expect_err("no life file");
-    assert!(err.to_string().contains("newborn"), "{err}");
 
     let mut short: Vec<_> = (0..1)
         .map(|_| open_link(&two, &Backend::Native, None).expect("link"))
@@ -219,4 +207,33 @@ fn a_perturbation_that_names_a_robot_acts_on_that_robot() {
         "the second's was drained: {}",
         min_soc(1)
     );
+}
+
+#[test]
+fn a_population_keeps_a_life_per_robot_in_its_life_folder() {
+    let two = scenario("two-lives.toml", 20.0, "");
+    let lives = out_dir("lives");
+    let with_lives = |dir: &Path| {
+        let mut opened: Vec<_> = (0..2)
+            .map(|_| open_link(&two, &Backend::Native, None).expect("link"))
+            .collect();
+        let links: Vec<&mut dyn Link> = opened
+            .iter_mut()
+            .map(|o| &mut *o.link as &mut dyn Link)
+            .collect();
+        let mut options = options(dir, Outputs::SummaryOnly);
+        options.life = Some(lives.clone());
+        lockstep::run_population(&two, links, &options).expect("runs")
+    };
+    let newborn = with_lives(&out_dir("lives-1"));
+    let (first, second) = (lives.join("first.bin"), lives.join("second.bin"));
+    let blob = |p: &Path| std::fs::read(p).expect("a life per robot");
+    let (a, b) = (blob(&first), blob(&second));
+    assert_ne!(a, b, "two lives, not one");
+    let again = with_lives(&out_dir("lives-2"));
+    assert_ne!(
+        again.robots[0].1.summary.state_hash, newborn.robots[0].1.summary.state_hash,
+        "the second run starts from the lives the first saved"
+    );
+    assert_ne!(blob(&first), a, "and saves them on");
 }

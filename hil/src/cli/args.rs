@@ -37,7 +37,8 @@ pub enum Command {
         /// Override the scenario's duration, simulated seconds.
         #[arg(long = "duration-s")]
         duration_s: Option<f64>,
-        /// Start from this life-state file (if it exists) and save the life back to it.
+        /// Start from this life-state file (if it exists) and save the life back to it;
+        /// for a world that places its robots, a folder of one life per robot, `<id>.bin`.
         #[arg(long)]
         life: Option<PathBuf>,
         /// Hide the progress bar.

@@ -48,7 +48,8 @@ pub struct RunOptions {
     pub out_dir: PathBuf,
     /// Which outputs.
     pub outputs: Outputs,
-    /// A life-state blob to start from and save back to.
+    /// A life-state blob to start from and save back to; for a population,
+    /// a folder holding one per robot, `<id>.bin`.
     pub life: Option<PathBuf>,
     /// How progress is shown.
     pub progress: Progress,
@@ -298,11 +299,11 @@ pub fn run(
 /// Runs `scenario` with one firmware link per robot, in the world's robot
 /// order, and writes the outputs: the world of one into `options.out_dir`;
 /// a world that places its robots into one folder per robot id there, with
-/// `population.json` beside them.
+/// `population.json` beside them. For a population, `options.life` names
+/// a folder of lives, `<id>.bin` each (a missing one starts newborn).
 ///
 /// # Errors
-/// As [`run`]; also if a population is asked for a life file or the live
-/// view, which serve one robot.
+/// As [`run`].
 pub fn run_population<'a>(
     scenario: &'a Scenario,
     links: Vec<&'a mut dyn Link>,
@@ -310,33 +311,37 @@ pub fn run_population<'a>(
 ) -> Result<PopulationOutcome, RigError> {
     check_summary_fields(scenario)?;
     let placed = scenario.world.places_robots();
-    if placed && options.life.is_some() {
-        return Err(RigError::Body(format!(
-            "{}: a life file serves one robot; a world that places its robots starts every \
-             robot newborn",
-            scenario.origin
-        )));
-    }
+    let ids = scenario.world.robot_ids();
+    // A population's `life` is a folder of one life per robot, `<id>.bin`.
+    let life_paths: Vec<Option<PathBuf>> = match &options.life {
+        Some(dir) if placed => ids
+            .iter()
+            .map(|id| Some(dir.join(format!("{id}.bin"))))
+            .collect(),
+        life => vec![life.clone(); ids.len()],
+    };
     // A comparator keeps no organism life: its file is its own.
     let organism = scenario.run.controller == Controller::Organism;
-    let life = match &options.life {
-        Some(path) => StartingLife::read(path)?
-            .map(|l| {
-                if organism {
-                    l.on_new_battery(&scenario.config::<SENSORS, ACTUATORS>()?)
-                } else {
-                    Ok(l)
-                }
-            })
-            .transpose()?,
-        None => None,
-    };
+    let mut lives = Vec::with_capacity(life_paths.len());
+    for path in &life_paths {
+        lives.push(match path {
+            Some(path) => StartingLife::read(path)?
+                .map(|l| {
+                    if organism {
+                        l.on_new_battery(&scenario.config::<SENSORS, ACTUATORS>()?)
+                    } else {
+                        Ok(l)
+                    }
+                })
+                .transpose()?,
+            None => None,
+        });
+    }
     let robots = links
         .into_iter()
-        .map(|link| (link, life.as_ref()))
+        .zip(lives.iter().map(Option::as_ref))
         .collect();
     let mut lockstep = Lockstep::new(scenario, robots)?;
-    let ids = scenario.world.robot_ids();
     let folders: Vec<PathBuf> = if placed {
         ids.iter().map(|id| options.out_dir.join(id)).collect()
     } else {
@@ -353,7 +358,7 @@ pub fn run_population<'a>(
         .transpose()?;
     let mut mirror = served.as_mut().and_then(|s| s.mirror.take());
     let mut observers = Vec::with_capacity(folders.len());
-    for (folder, id) in folders.iter().zip(&ids) {
+    for ((folder, id), life) in folders.iter().zip(&ids).zip(&lives) {
         let options = RunOptions {
             out_dir: folder.clone(),
             ..options.clone()
@@ -433,7 +438,16 @@ pub fn run_population<'a>(
     progress.finish();
 
     let ends = lockstep.finish()?;
-    if let (Some(path), Some(blob)) = (&options.life, ends.first().and_then(|e| e.life.as_ref())) {
+    for (path, end) in life_paths.iter().zip(&ends) {
+        let (Some(path), Some(blob)) = (path, &end.life) else {
+            continue;
+        };
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir).map_err(|e| RigError::Output {
+                path: dir.to_path_buf(),
+                source: e,
+            })?;
+        }
         crate::atomic_file::write(path, blob).map_err(|e| RigError::Output {
             path: path.clone(),
             source: e,
