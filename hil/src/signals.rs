@@ -84,6 +84,24 @@ impl Truth {
     }
 }
 
+#[cfg(test)]
+impl TickRecord {
+    /// Tick `tick` of a 20 Hz run with no frame exchanged, mid physiology,
+    /// no drive: the tests' record of where `truth` says the robot is.
+    pub(crate) fn at(tick: u32, truth: Truth) -> Self {
+        Self {
+            tick,
+            sim_s: f64::from(tick) / 20.0,
+            sensors: Vec::new(),
+            actions: Vec::new(),
+            physiology: [0.5; 7],
+            drives: [0.0; 7],
+            fuzz: 0.1,
+            truth,
+        }
+    }
+}
+
 /// One tick as observed.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TickRecord {

@@ -5,6 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use emergent_hil::backend::{Backend, open_link};
+use emergent_hil::error::RigError;
 use emergent_hil::link::Link;
 use emergent_hil::lockstep::{self, Outputs, PopulationOutcome, RunOptions, Watch};
 use emergent_hil::progress::Progress;
@@ -43,7 +44,11 @@ fn scenario(name: &str, duration_s: f64, extra: &str) -> Scenario {
 }
 
 /// Runs `scenario` with a link per robot on `backends` (in robot order).
-fn run(scenario: &Scenario, backends: &[Backend], dir: &Path) -> PopulationOutcome {
+fn run_with(
+    scenario: &Scenario,
+    backends: &[Backend],
+    options: &RunOptions,
+) -> Result<PopulationOutcome, RigError> {
     let mut opened: Vec<_> = backends
         .iter()
         .map(|b| open_link(scenario, b, None).expect("link opens"))
@@ -52,7 +57,12 @@ fn run(scenario: &Scenario, backends: &[Backend], dir: &Path) -> PopulationOutco
         .iter_mut()
         .map(|o| &mut *o.link as &mut dyn Link)
         .collect();
-    lockstep::run_population(scenario, links, &options(dir, Outputs::All)).expect("runs")
+    lockstep::run_population(scenario, links, options)
+}
+
+/// [`run_with`] every output into `dir`, which must run.
+fn run(scenario: &Scenario, backends: &[Backend], dir: &Path) -> PopulationOutcome {
+    run_with(scenario, backends, &options(dir, Outputs::All)).expect("runs")
 }
 
 #[test]
@@ -140,16 +150,9 @@ fn a_population_refuses_a_single_robot_run_and_too_few_links() {
     .expect_err("a population is not a run of one");
     assert!(err.to_string().contains("[[world.robots]]"), "{err}");
 
-    let mut short: Vec<_> = (0..1)
-        .map(|_| open_link(&two, &Backend::Native, None).expect("link"))
-        .collect();
-    let links: Vec<&mut dyn Link> = short
-        .iter_mut()
-        .map(|o| &mut *o.link as &mut dyn Link)
-        .collect();
-    let err = lockstep::run_population(
+    let err = run_with(
         &two,
-        links,
+        &[Backend::Native],
         &options(&out_dir("short"), Outputs::SummaryOnly),
     )
     .expect_err("one link for two robots");
@@ -214,16 +217,9 @@ fn a_population_keeps_a_life_per_robot_in_its_life_folder() {
     let two = scenario("two-lives.toml", 20.0, "");
     let lives = out_dir("lives");
     let with_lives = |dir: &Path| {
-        let mut opened: Vec<_> = (0..2)
-            .map(|_| open_link(&two, &Backend::Native, None).expect("link"))
-            .collect();
-        let links: Vec<&mut dyn Link> = opened
-            .iter_mut()
-            .map(|o| &mut *o.link as &mut dyn Link)
-            .collect();
         let mut options = options(dir, Outputs::SummaryOnly);
         options.life = Some(lives.clone());
-        lockstep::run_population(&two, links, &options).expect("runs")
+        run_with(&two, &[Backend::Native, Backend::Native], &options).expect("runs")
     };
     let newborn = with_lives(&out_dir("lives-1"));
     let (first, second) = (lives.join("first.bin"), lives.join("second.bin"));

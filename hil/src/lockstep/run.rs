@@ -342,14 +342,20 @@ pub fn run_population<'a>(
         .zip(lives.iter().map(Option::as_ref))
         .collect();
     let mut lockstep = Lockstep::new(scenario, robots)?;
-    let folders: Vec<PathBuf> = if placed {
-        ids.iter().map(|id| options.out_dir.join(id)).collect()
+    // Each robot's options: its own folder of outputs.
+    let per_robot: Vec<RunOptions> = if placed {
+        ids.iter()
+            .map(|id| RunOptions {
+                out_dir: options.out_dir.join(id),
+                ..options.clone()
+            })
+            .collect()
     } else {
-        vec![options.out_dir.clone()]
+        vec![options.clone()]
     };
-    for folder in &folders {
-        std::fs::create_dir_all(folder).map_err(|e| RigError::Output {
-            path: folder.clone(),
+    for o in &per_robot {
+        std::fs::create_dir_all(&o.out_dir).map_err(|e| RigError::Output {
+            path: o.out_dir.clone(),
             source: e,
         })?;
     }
@@ -357,17 +363,13 @@ pub fn run_population<'a>(
         .map(|addr| crate::live::serve(scenario, addr))
         .transpose()?;
     let mut mirror = served.as_mut().and_then(|s| s.mirror.take());
-    let mut observers = Vec::with_capacity(folders.len());
-    for ((folder, id), life) in folders.iter().zip(&ids).zip(&lives) {
-        let options = RunOptions {
-            out_dir: folder.clone(),
-            ..options.clone()
-        };
+    let mut observers = Vec::with_capacity(per_robot.len());
+    for ((options, id), life) in per_robot.iter().zip(&ids).zip(&lives) {
         observers.push(Observers::new(
             scenario,
             id,
             lockstep.schema(),
-            &options,
+            options,
             life.as_ref(),
             mirror.take(),
         )?);
@@ -455,12 +457,10 @@ pub fn run_population<'a>(
     }
     let wall_s = wall.elapsed().as_secs_f64();
     let mut outcomes = Vec::with_capacity(ids.len());
-    for (((observer, end), folder), id) in observers.into_iter().zip(&ends).zip(&folders).zip(ids) {
-        let options = RunOptions {
-            out_dir: folder.clone(),
-            ..options.clone()
-        };
-        outcomes.push((id, observer.finish(scenario, &options, end, wall_s)?));
+    for (((observer, end), options), id) in
+        observers.into_iter().zip(&ends).zip(&per_robot).zip(ids)
+    {
+        outcomes.push((id, observer.finish(scenario, options, end, wall_s)?));
     }
     let population = match population {
         Some(population) => {

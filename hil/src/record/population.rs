@@ -172,19 +172,13 @@ mod tests {
     use crate::signals::{Event, Truth};
 
     fn at(tick: u32, x_m: f32, contact: bool) -> TickRecord {
-        TickRecord {
+        TickRecord::at(
             tick,
-            sim_s: f64::from(tick) / 20.0,
-            sensors: Vec::new(),
-            actions: Vec::new(),
-            physiology: [0.5; 7],
-            drives: [0.0; 7],
-            fuzz: 0.1,
-            truth: Truth {
+            Truth {
                 contact,
                 ..Truth::at(x_m, 0.0, 0.5)
             },
-        }
+        )
     }
 
     #[test]

@@ -458,16 +458,7 @@ mod tests {
     }
 
     fn record(tick: u32, x_m: f32) -> TickRecord {
-        TickRecord {
-            tick,
-            sim_s: f64::from(tick) / 20.0,
-            sensors: Vec::new(),
-            actions: Vec::new(),
-            physiology: [0.5; 7],
-            drives: [0.0; 7],
-            fuzz: 0.1,
-            truth: Truth::at(x_m, 0.0, 0.5),
-        }
+        TickRecord::at(tick, Truth::at(x_m, 0.0, 0.5))
     }
 
     #[test]

@@ -147,28 +147,21 @@ impl WorldConfig {
             )?;
         }
         let rr = r.chassis_radius_m;
-        let count = self.robot_ids().len().max(self.population as usize);
         check(
             self.robots.is_empty() || self.population == 0,
             "population",
             "places robots itself: leave it out where [[world.robots]] places them",
         )?;
-        check(
-            count <= MAX_ROBOTS,
-            if self.population > 0 {
-                "population"
-            } else {
-                "robots"
-            },
-            "at most 16 robots share a world",
-        )?;
+        let count = self.robot_ids().len();
+        let key = if self.population > 0 {
+            "population"
+        } else {
+            "robots"
+        };
+        check(count <= MAX_ROBOTS, key, "at most 16 robots share a world")?;
         check(
             count == 1 || self.physics.fidelity == Fidelity::Reference,
-            if self.population > 0 {
-                "population"
-            } else {
-                "robots"
-            },
+            key,
             "several robots need the reference fidelity: the fast model solves a robot's \
              contacts against fixed things only",
         )?;
