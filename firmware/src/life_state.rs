@@ -34,9 +34,9 @@ use serde::{Deserialize, Serialize};
 
 /// "EMLF", little-endian.
 pub const MAGIC: u32 = u32::from_le_bytes(*b"EMLF");
-/// Format version this build writes and reads (4: the advantage baseline
-/// in the core record).
-pub const VERSION: u16 = 4;
+/// Format version this build writes and reads (5: the taxis actor's kept
+/// weights).
+pub const VERSION: u16 = 5;
 /// Bytes of the fixed header.
 pub const HEADER_LEN: usize = 28;
 /// Largest encoded record; the read window and the writers' scratch.
@@ -198,8 +198,9 @@ enum Section {
     Contingency(usize),
     Place(usize),
     Transition(usize),
-    /// Taxis weights (`CONTEXTS × actuators` rows), then the eligibility
-    /// (`actuators` rows), each a row of [`MAX_PAIRS`] numbers.
+    /// Taxis weights (`CONTEXTS × actuators` rows), the kept weights (as
+    /// many), then the eligibility (`actuators` rows), each a row of
+    /// [`MAX_PAIRS`] numbers.
     Taxis(usize),
     End,
 }
@@ -217,7 +218,7 @@ fn section(index: usize, sensors: usize, actuators: usize, capacity: usize) -> S
         (capacity, Section::Contingency),
         (PLACE_CELLS, Section::Place),
         (PLACE_CELLS * TRANSITION_WAYS, Section::Transition),
-        ((CONTEXTS + 1) * actuators, Section::Taxis),
+        (TAXIS_ROWS_PER_ACTUATOR * actuators, Section::Taxis),
     ] {
         if i < len {
             return make(i);
@@ -335,16 +336,23 @@ pub const fn max_blob_len(sensors: usize, actuators: usize, capacity: usize) -> 
         + capacity * 27
         + PLACE_CELLS * 16
         + PLACE_CELLS * TRANSITION_WAYS * 13
-        + (CONTEXTS + 1) * actuators * MAX_PAIRS * 5
+        + TAXIS_ROWS_PER_ACTUATOR * actuators * MAX_PAIRS * 5
 }
+
+/// Taxis rows per actuator: a weight row and a kept row per context, and
+/// an eligibility row.
+const TAXIS_ROWS_PER_ACTUATOR: usize = 2 * CONTEXTS + 1;
 
 /// Row `i` of the taxis section of a body with `na` actuators.
 fn taxis_row<const A: usize>(t: &Taxis<A>, i: usize, na: usize) -> &[Fx; MAX_PAIRS] {
     let na = na.max(1);
-    if i < CONTEXTS * na {
+    let rows = CONTEXTS * na;
+    if i < rows {
         &t.weights[i / na][i % na]
+    } else if i < 2 * rows {
+        &t.kept[(i - rows) / na][i % na]
     } else {
-        &t.eligibility[(i - CONTEXTS * na) % na]
+        &t.eligibility[(i - 2 * rows) % na]
     }
 }
 
@@ -600,13 +608,16 @@ fn apply<const S: usize, const A: usize, const C: usize>(
     // A learned taxis is kept only in the body it was learned in: its rows
     // are per actuator, and another body's actuators are another story.
     let mut taxis = Taxis::<A>::new();
-    for i in 0..(CONTEXTS + 1) * na {
+    let rows = CONTEXTS * na;
+    for i in 0..TAXIS_ROWS_PER_ACTUATOR * na {
         let row: [Fx; MAX_PAIRS] = w.take()?;
         let clamp = |r: [Fx; MAX_PAIRS], limit: Fx| r.map(|x| x.clamp(-limit, limit));
-        if i < CONTEXTS * na {
+        if i < rows {
             taxis.weights[i / na][i % na] = clamp(row, WEIGHT_LIMIT);
+        } else if i < 2 * rows {
+            taxis.kept[(i - rows) / na][i % na] = clamp(row, WEIGHT_LIMIT);
         } else {
-            taxis.eligibility[(i - CONTEXTS * na) % na] = clamp(row, Fx::ONE);
+            taxis.eligibility[(i - 2 * rows) % na] = clamp(row, Fx::ONE);
         }
     }
     if write {

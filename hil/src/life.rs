@@ -136,7 +136,8 @@ pub struct LifeReport {
     pub physiology: Vec<(String, f64)>,
     /// How its memory is doing (live entries, contexts, places).
     pub memory: crate::signals::MemoryFigures,
-    /// What the taxis actor learned to steer by: its non-zero weights.
+    /// What the taxis actor learned to steer by: its weights that are not
+    /// zero, or whose kept weight is not.
     pub taxis: Vec<TaxisWeight>,
 }
 
@@ -152,6 +153,9 @@ pub struct TaxisWeight {
     pub pair: String,
     /// The weight, actuator units (−1..1 of its range) per unit imbalance.
     pub weight: f64,
+    /// The kept weight it returns toward: what paid (0 unless the life
+    /// keeps, `taxis_keep`).
+    pub kept: f64,
 }
 
 /// Reads and restores the life at `path` into the reference body.
@@ -182,14 +186,14 @@ pub fn inspect(path: &Path) -> Result<LifeReport, RigError> {
     let pairs = MirrorPairs::of(&schema.sensors, &descriptors);
     let name = |i: &u8| schema.sensors[usize::from(*i)].name.as_str();
     let mut taxis = Vec::new();
-    for (c, per_actuator) in life.taxis.weights.iter().enumerate() {
+    for (c, (per_actuator, kept)) in life.taxis.weights.iter().zip(&life.taxis.kept).enumerate() {
         let context = match c.checked_sub(1) {
             Some(v) => VARIABLES[v].to_owned(),
             None => "none".to_owned(),
         };
-        for (actuator, weights) in schema.actuators.iter().zip(per_actuator) {
-            for ((l, r), w) in pairs.pairs().iter().zip(weights) {
-                if *w == Fx::ZERO {
+        for ((actuator, weights), kept) in schema.actuators.iter().zip(per_actuator).zip(kept) {
+            for (((l, r), w), k) in pairs.pairs().iter().zip(weights).zip(kept) {
+                if *w == Fx::ZERO && *k == Fx::ZERO {
                     continue;
                 }
                 taxis.push(TaxisWeight {
@@ -197,6 +201,7 @@ pub fn inspect(path: &Path) -> Result<LifeReport, RigError> {
                     actuator: actuator.name.as_str().to_owned(),
                     pair: format!("{}−{}", name(l), name(r)),
                     weight: w.to_num::<f64>(),
+                    kept: k.to_num::<f64>(),
                 });
             }
         }

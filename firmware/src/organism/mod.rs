@@ -70,6 +70,10 @@ use taxis::{CONTEXTS, MirrorPairs, Taxis};
 /// against 3 rescues, stall 0.19 both).
 pub const DEFAULT_CAPACITY: usize = 640;
 
+/// The taxis weights return toward the kept ones once in this many ticks:
+/// a return of hours per tick is below Q16.16's step.
+const TAXIS_RETURN_EVERY: u32 = 64;
+
 /// Relief trends and the mean change are kept times this: a charging cell
 /// moves energy about one Q16.16 step per tick, and a slow mean's steps
 /// are smaller still.
@@ -146,6 +150,9 @@ struct Derived<const S: usize, const A: usize> {
     trend_gain: Fx,
     /// Gain of the advantage baseline (0: none).
     advantage_gain: Fx,
+    /// Gain of the taxis weights' return toward the kept ones, applied
+    /// every [`TAXIS_RETURN_EVERY`] ticks (0: none).
+    taxis_return_gain: Fx,
     /// Bit i set: channel i enters contingency keys.
     keyed: u32,
     /// The mirrored channel pairs the taxis actor steers by.
@@ -172,6 +179,7 @@ impl<const S: usize, const A: usize> Derived<S, A> {
             change_gain: ZERO,
             trend_gain: ZERO,
             advantage_gain: ZERO,
+            taxis_return_gain: ZERO,
             keyed: 0,
             pairs: MirrorPairs::NONE,
             fed: 0,
@@ -205,11 +213,8 @@ impl<const S: usize, const A: usize> Derived<S, A> {
             place_gain: filter_gain(p.place_tau_ticks),
             change_gain: filter_gain(p.change_mean_tau_ticks),
             trend_gain: filter_gain(p.trend_tau_ticks),
-            advantage_gain: if p.advantage_tau_ticks > ZERO {
-                filter_gain(p.advantage_tau_ticks)
-            } else {
-                ZERO
-            },
+            advantage_gain: gain_or_off(p.advantage_tau_ticks),
+            taxis_return_gain: gain_or_off(p.taxis_return_tau_ticks / TAXIS_RETURN_EVERY as i32),
             keyed: config
                 .schema
                 .sensors
@@ -700,7 +705,23 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
                 .credit(&mut life.memory, &d.traces, advantage, p.credit_rate);
         }
         if !ab.no_taxis && life.age > 0 {
-            life.taxis.learn(actor_context, advantage, p.taxis_rate);
+            if p.taxis_keep > ZERO {
+                // Keeping what paid: while fed the actor learns nothing new
+                // (a feeding's steady reward would credit whatever the
+                // noise did on the charger), and what it knew when the
+                // feeding began is kept.
+                let fed = unit(relief(life.previous_in_charge, &life.relief_trend, p));
+                let rate = p.taxis_rate * (ONE - fed);
+                life.taxis.learn(actor_context, advantage, rate);
+                let back = if life.age % TAXIS_RETURN_EVERY == 0 {
+                    d.taxis_return_gain
+                } else {
+                    ZERO
+                };
+                life.taxis.keep(actor_context, fed, p.taxis_keep, back);
+            } else {
+                life.taxis.learn(actor_context, advantage, p.taxis_rate);
+            }
         }
         let in_charge_drive =
             in_charge(&drives, life.previous_in_charge, &life.relief_trend, d.fed);
@@ -857,8 +878,7 @@ fn run_and_tumble(
     let Some(var) = in_charge else {
         return ONE;
     };
-    let full = p.trend_full_scale.max(Fx::DELTA);
-    let up = unit(trend[var.index()].saturating_div(full));
+    let up = unit(relief(var.index() as u8 + 1, trend, p));
     let down = unit(drives.get(var));
     ONE - p.stay_quieting.clamp(ZERO, ONE) * up + p.tumble_gain.max(ZERO) * down * (ONE - up)
 }
@@ -872,13 +892,27 @@ fn reward(total_change: Fx, in_charge: u8, trend: &[Fx; VARIABLES], p: &Organism
     if w == ZERO {
         return total_change;
     }
-    let relief = match usize::from(in_charge).checked_sub(1) {
+    (ONE - w) * total_change + w * relief(in_charge, trend, p) * p.credit_full_scale
+}
+
+/// The relief of the variable in charge (`in_charge` its index + 1, 0 for
+/// none): its trend over [`OrganismParams::trend_full_scale`], −1..1.
+fn relief(in_charge: u8, trend: &[Fx; VARIABLES], p: &OrganismParams) -> Fx {
+    match usize::from(in_charge).checked_sub(1) {
         Some(v) if v < VARIABLES => trend[v]
             .saturating_div(p.trend_full_scale.max(Fx::DELTA))
             .clamp(-ONE, ONE),
         _ => ZERO,
-    };
-    (ONE - w) * total_change + w * relief * p.credit_full_scale
+    }
+}
+
+/// The gain of a first-order filter of time constant `tau_ticks`; 0 for 0.
+fn gain_or_off(tau_ticks: Fx) -> Fx {
+    if tau_ticks > ZERO {
+        filter_gain(tau_ticks)
+    } else {
+        ZERO
+    }
 }
 
 /// The count at the middle of `min..=max`.

@@ -138,6 +138,15 @@ pub struct OrganismParams {
     /// pushed whatever action the noise happened to take there. 0: no
     /// baseline, the raw TD error.
     pub advantage_tau_ticks: Fx,
+    /// Keeping what paid: how fast the taxis actor's kept weights follow
+    /// its weights while the need in charge is relieved (per tick, at full
+    /// relief). While fed, the actor's learning pauses in the same share.
+    /// 0 (the default): nothing kept, no pause, no return.
+    pub taxis_keep: Fx,
+    /// Time constant, in ticks, of the taxis weights' return toward the
+    /// kept ones while [`OrganismParams::taxis_keep`] is on: what never
+    /// paid fades over it. 0: no return.
+    pub taxis_return_tau_ticks: Fx,
 }
 
 impl OrganismParams {
@@ -221,6 +230,8 @@ impl OrganismParams {
         // homing from far after a life (held-out seeds 6–20, 60 trials:
         // +0.05 [−0.14, +0.24], sweeps/homing-more-seeds.toml).
         advantage_tau_ticks: Fx::ZERO,
+        taxis_keep: Fx::ZERO,
+        taxis_return_tau_ticks: Fx::ZERO,
     };
 }
 
@@ -261,7 +272,7 @@ macro_rules! specs {
 }
 
 /// Every scalar parameter, with its range.
-pub const PARAMS: [ParamSpec; 34] = specs![
+pub const PARAMS: [ParamSpec; 36] = specs![
     persistence: FRACTION,
     noise_floor: FRACTION,
     noise_ceiling: FRACTION,
@@ -296,6 +307,8 @@ pub const PARAMS: [ParamSpec; 34] = specs![
     taxis_trace: FRACTION,
     taxis_max: FRACTION,
     advantage_tau_ticks: TAU_OR_OFF,
+    taxis_keep: FRACTION,
+    taxis_return_tau_ticks: TAU_OR_OFF,
 ];
 
 /// Why parameters were refused.

@@ -13,11 +13,18 @@
 //!   `e[a][k] ← λ·e[a][k] + ε_a·f_k` of the noise `ε_a` actually applied,
 //!   and `W[c] += rate·δ·e`. Noise that happened to turn toward a stronger
 //!   lure and led somewhere better is kept; none of it is written in.
+//! - Keeping what paid (off unless configured): while the need in charge
+//!   is relieved, the actor stops learning and a second set of weights
+//!   `K[c]` takes on what it knew when the feeding began,
+//!   `K[c] += keep·relief·(W[c] − K[c])`; `W[c]` returns toward `K[c]` with
+//!   a time constant of its own. What the noise taught between feedings
+//!   and never paid drifts back to what did, so a life's skill need not go
+//!   up and down with its recent luck.
 //!
 //! What it must not know: which channel is a lure, which actuator is a
 //! wheel.
 //!
-//! Invariants: fixed size (`CONTEXTS × A × MAX_PAIRS` weights); weights
+//! Invariants: fixed size (`2 × CONTEXTS × A × MAX_PAIRS` weights); weights
 //! stay within `±WEIGHT_LIMIT`; a tick touches one context's weights.
 
 use super::coupling::VARIABLES;
@@ -107,6 +114,9 @@ impl MirrorPairs {
 pub struct Taxis<const A: usize> {
     /// `W[context][actuator][feature]`.
     pub weights: [[[Fx; MAX_PAIRS]; A]; CONTEXTS],
+    /// `K[context][actuator][feature]`: the weights as they were while
+    /// the need in charge was being relieved; what paid.
+    pub kept: [[[Fx; MAX_PAIRS]; A]; CONTEXTS],
     /// `e[actuator][feature]`.
     pub eligibility: [[Fx; MAX_PAIRS]; A],
 }
@@ -122,6 +132,7 @@ impl<const A: usize> Taxis<A> {
     pub const fn new() -> Self {
         Self {
             weights: [[[ZERO; MAX_PAIRS]; A]; CONTEXTS],
+            kept: [[[ZERO; MAX_PAIRS]; A]; CONTEXTS],
             eligibility: [[ZERO; MAX_PAIRS]; A],
         }
     }
@@ -152,6 +163,21 @@ impl<const A: usize> Taxis<A> {
                     .saturating_add(step.saturating_mul(*e))
                     .clamp(-WEIGHT_LIMIT, WEIGHT_LIMIT);
             }
+        }
+    }
+
+    /// Keeps what paid in `context`: `K += keep·relief·(W − K)` for a
+    /// relief of the need in charge (0..1), then, if `back` is not zero,
+    /// `W += back·(K − W)`.
+    pub fn keep(&mut self, context: usize, relief: Fx, keep: Fx, back: Fx) {
+        let (Some(ws), Some(ks)) = (self.weights.get_mut(context), self.kept.get_mut(context))
+        else {
+            return;
+        };
+        let follow = keep.saturating_mul(relief.clamp(ZERO, ONE));
+        for (w, k) in ws.iter_mut().flatten().zip(ks.iter_mut().flatten()) {
+            *k = k.saturating_add(follow.saturating_mul(w.saturating_sub(*k)));
+            *w = w.saturating_add(back.saturating_mul(k.saturating_sub(*w)));
         }
     }
 
@@ -262,6 +288,34 @@ mod tests {
             t.learn(3, -ONE, Fx::lit("0.05"));
         }
         assert!(t.bias(3, &f, 1, max) < before);
+    }
+
+    #[test]
+    fn what_paid_is_kept_and_what_did_not_returns_to_it() {
+        let mut t = Taxis::<2>::new();
+        let paid = [Fx::lit("0.5"), ZERO, ZERO, ZERO];
+        t.weights[1][0] = paid;
+        // Fed for a while: the kept weights take the weights on.
+        for _ in 0..2000 {
+            t.keep(1, ONE, Fx::lit("0.01"), ZERO);
+        }
+        assert!((t.kept[1][0][0] - Fx::lit("0.5")).abs() < Fx::lit("0.01"));
+        // Then the noise teaches something that never pays: it returns.
+        t.weights[1][0] = [-Fx::lit("0.5"), Fx::lit("0.3"), ZERO, ZERO];
+        for _ in 0..2000 {
+            t.keep(1, ZERO, Fx::lit("0.01"), Fx::lit("0.01"));
+        }
+        let w = t.weights[1][0];
+        assert!((w[0] - Fx::lit("0.5")).abs() < Fx::lit("0.02"), "{w:?}");
+        assert!(w[1].abs() < Fx::lit("0.02"), "{w:?}");
+        assert_eq!(
+            t.kept[0], [[ZERO; MAX_PAIRS]; 2],
+            "another context kept nothing"
+        );
+        // Off (keep and back zero), nothing moves.
+        let before = t.clone();
+        t.keep(1, ONE, ZERO, ZERO);
+        assert_eq!(t, before);
     }
 
     #[test]

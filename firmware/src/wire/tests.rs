@@ -326,6 +326,8 @@ fn worst_config() -> OrganismConfig<S, A> {
         taxis_trace: low,
         taxis_max: low,
         advantage_tau_ticks: low,
+        taxis_keep: low,
+        taxis_return_tau_ticks: low,
     };
     c.ablations = Ablations {
         no_noise: true,

@@ -390,13 +390,13 @@ fn inspect(out: &mut Stdout, path: &Path) -> Result<u8, RigError> {
     }
     if !life.taxis.is_empty() {
         out.line(format_args!(
-            "  taxis        (in charge, actuator, pair left−right: weight)"
+            "  taxis        (in charge, actuator, pair left−right: weight, kept)"
         ));
     }
     for w in &life.taxis {
         out.line(format_args!(
-            "    {:<10} {:<12} {:<24} {:+.3}",
-            w.context, w.actuator, w.pair, w.weight
+            "    {:<10} {:<12} {:<24} {:+.3} {:+.3}",
+            w.context, w.actuator, w.pair, w.weight, w.kept
         ));
     }
     Ok(exit::SUCCESS)
