@@ -713,7 +713,7 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
                 let fed = unit(relief(life.previous_in_charge, &life.relief_trend, p));
                 let rate = p.taxis_rate * (ONE - fed);
                 life.taxis.learn(actor_context, advantage, rate);
-                let back = if life.age % TAXIS_RETURN_EVERY == 0 {
+                let back = if life.age.is_multiple_of(TAXIS_RETURN_EVERY) {
                     d.taxis_return_gain
                 } else {
                     ZERO
