@@ -343,16 +343,35 @@ pub const fn max_blob_len(sensors: usize, actuators: usize, capacity: usize) -> 
 /// an eligibility row.
 const TAXIS_ROWS_PER_ACTUATOR: usize = 2 * CONTEXTS + 1;
 
+/// A row of the taxis section: weights and kept weights by (context,
+/// actuator), eligibility by actuator.
+enum TaxisRow {
+    Weights(usize, usize),
+    Kept(usize, usize),
+    Eligibility(usize),
+}
+
+impl TaxisRow {
+    /// Row `i` of the taxis section of a body with `na` actuators.
+    fn at(i: usize, na: usize) -> Self {
+        let na = na.max(1);
+        let rows = CONTEXTS * na;
+        if i < rows {
+            Self::Weights(i / na, i % na)
+        } else if i < 2 * rows {
+            Self::Kept((i - rows) / na, i % na)
+        } else {
+            Self::Eligibility((i - 2 * rows) % na)
+        }
+    }
+}
+
 /// Row `i` of the taxis section of a body with `na` actuators.
 fn taxis_row<const A: usize>(t: &Taxis<A>, i: usize, na: usize) -> &[Fx; MAX_PAIRS] {
-    let na = na.max(1);
-    let rows = CONTEXTS * na;
-    if i < rows {
-        &t.weights[i / na][i % na]
-    } else if i < 2 * rows {
-        &t.kept[(i - rows) / na][i % na]
-    } else {
-        &t.eligibility[(i - 2 * rows) % na]
+    match TaxisRow::at(i, na) {
+        TaxisRow::Weights(c, a) => &t.weights[c][a],
+        TaxisRow::Kept(c, a) => &t.kept[c][a],
+        TaxisRow::Eligibility(a) => &t.eligibility[a],
     }
 }
 
@@ -608,16 +627,13 @@ fn apply<const S: usize, const A: usize, const C: usize>(
     // A learned taxis is kept only in the body it was learned in: its rows
     // are per actuator, and another body's actuators are another story.
     let mut taxis = Taxis::<A>::new();
-    let rows = CONTEXTS * na;
     for i in 0..TAXIS_ROWS_PER_ACTUATOR * na {
         let row: [Fx; MAX_PAIRS] = w.take()?;
-        let clamp = |r: [Fx; MAX_PAIRS], limit: Fx| r.map(|x| x.clamp(-limit, limit));
-        if i < rows {
-            taxis.weights[i / na][i % na] = clamp(row, WEIGHT_LIMIT);
-        } else if i < 2 * rows {
-            taxis.kept[(i - rows) / na][i % na] = clamp(row, WEIGHT_LIMIT);
-        } else {
-            taxis.eligibility[(i - 2 * rows) % na] = clamp(row, Fx::ONE);
+        let clamp = |limit: Fx| row.map(|x| x.clamp(-limit, limit));
+        match TaxisRow::at(i, na) {
+            TaxisRow::Weights(c, a) => taxis.weights[c][a] = clamp(WEIGHT_LIMIT),
+            TaxisRow::Kept(c, a) => taxis.kept[c][a] = clamp(WEIGHT_LIMIT),
+            TaxisRow::Eligibility(a) => taxis.eligibility[a] = clamp(Fx::ONE),
         }
     }
     if write {
