@@ -705,22 +705,25 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
                 .credit(&mut life.memory, &d.traces, advantage, p.credit_rate);
         }
         if !ab.no_taxis && life.age > 0 {
-            if p.taxis_keep > ZERO {
-                // Keeping what paid: while fed the actor learns nothing new
-                // (a feeding's steady reward would credit whatever the
-                // noise did on the charger), and what it knew when the
-                // feeding began is kept.
-                let fed = unit(relief(life.previous_in_charge, &life.relief_trend, p));
-                let rate = p.taxis_rate * (ONE - fed);
-                life.taxis.learn(actor_context, advantage, rate);
+            // Keeping what paid (off unless `taxis_keep`): while fed the
+            // actor learns nothing new (a feeding's steady reward would
+            // credit whatever the noise did on the charger), and what it
+            // knew when the feeding began is kept.
+            let keeping = p.taxis_keep > ZERO;
+            let fed = if keeping {
+                unit(relief(life.previous_in_charge, &life.relief_trend, p))
+            } else {
+                ZERO
+            };
+            life.taxis
+                .learn(actor_context, advantage, p.taxis_rate * (ONE - fed));
+            if keeping {
                 let back = if life.age.is_multiple_of(TAXIS_RETURN_EVERY) {
                     d.taxis_return_gain
                 } else {
                     ZERO
                 };
                 life.taxis.keep(actor_context, fed, p.taxis_keep, back);
-            } else {
-                life.taxis.learn(actor_context, advantage, p.taxis_rate);
             }
         }
         let in_charge_drive =

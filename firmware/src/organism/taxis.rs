@@ -339,6 +339,11 @@ mod tests {
         // Half way, half of each; inside the limit both ways agree.
         let half = t.biases(1, &f, max, Fx::lit("0.5"));
         assert!(half[1] < joint[1] && half[1] > each[1], "{half:?}");
+        // No actuator is told apart: swapped weights swap the biases.
+        let mut swapped = t.clone();
+        swapped.weights[1].swap(0, 1);
+        let b = swapped.biases(1, &f, max, ONE);
+        assert_eq!([b[1], b[0]], joint);
         let wide = Fx::lit("0.9");
         assert_eq!(t.biases(1, &f, wide, ZERO), t.biases(1, &f, wide, ONE));
     }
