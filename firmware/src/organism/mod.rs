@@ -766,16 +766,14 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
                 *n = noise * life.rng.gaussian();
             }
         }
-        let taxis = if ab.no_taxis {
-            [ZERO; A]
-        } else {
-            life.taxis
-                .biases(in_charge as usize, &features, p.taxis_max, p.taxis_joint)
-        };
         for (i, ch) in cfg.schema.actuators.iter().enumerate() {
             let before = previous_action[i];
             let mut a = rho * before + (ONE - rho) * ch.drift + applied_noise[i];
-            a += taxis[i];
+            if !ab.no_taxis {
+                a += life
+                    .taxis
+                    .bias(in_charge as usize, &features, i, p.taxis_max);
+            }
             if let Some((code, score)) = contingency {
                 // Negative credit pushes the action away.
                 let away = if score < ZERO { -ONE } else { ONE };

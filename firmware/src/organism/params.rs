@@ -131,10 +131,6 @@ pub struct OrganismParams {
     pub taxis_trace: Fx,
     /// Largest taxis bias per actuator, as a share of its range.
     pub taxis_max: Fx,
-    /// How the taxis biases are held to [`OrganismParams::taxis_max`]: 0
-    /// clamps each actuator alone, 1 scales them together so the turn
-    /// between them survives (shares in between blend the two).
-    pub taxis_joint: Fx,
     /// Time constant of the running mean of the TD error in each context
     /// (the variable in charge). Contingency credit and the taxis actor
     /// learn from the TD error less that mean, the advantage: an hour on
@@ -227,8 +223,6 @@ impl OrganismParams {
         // Biases add up in the AR(1) baseline to bias / (1 − ρ): 0.006 can
         // move a wheel by a fifth of its range.
         taxis_max: Fx::lit("0.006"),
-        // Off: each actuator is clamped alone, as the taxis was built.
-        taxis_joint: Fx::ZERO,
         // Off: with 600 (thirty seconds) the taxis actor learned to turn
         // toward the beacon while hungry in 3 of 4 lives (without, it
         // turned away), but self-docks did not rise: −0.08 per alive-hour
@@ -278,7 +272,7 @@ macro_rules! specs {
 }
 
 /// Every scalar parameter, with its range.
-pub const PARAMS: [ParamSpec; 37] = specs![
+pub const PARAMS: [ParamSpec; 36] = specs![
     persistence: FRACTION,
     noise_floor: FRACTION,
     noise_ceiling: FRACTION,
@@ -312,7 +306,6 @@ pub const PARAMS: [ParamSpec; 37] = specs![
     taxis_rate: FRACTION,
     taxis_trace: FRACTION,
     taxis_max: FRACTION,
-    taxis_joint: FRACTION,
     advantage_tau_ticks: TAU_OR_OFF,
     taxis_keep: FRACTION,
     taxis_return_tau_ticks: TAU_OR_OFF,

@@ -8,9 +8,7 @@
 //!   pairs in the same order.
 //! - Actor: per context (the variable in charge, or none) and actuator, a
 //!   weight per feature; the bias on actuator `a` is `Σ_k W[c][a][k]·f_k`,
-//!   limited to `±taxis_max` actuator by actuator or, with
-//!   `taxis_joint`, as one vector (which keeps a turn that clamping each
-//!   wheel would flatten).
+//!   clamped to `±taxis_max`.
 //! - Learning (REINFORCE with the critic's TD error): an eligibility trace
 //!   `e[a][k] ← λ·e[a][k] + ε_a·f_k` of the noise `ε_a` actually applied,
 //!   and `W[c] += rate·δ·e`. Noise that happened to turn toward a stronger
@@ -139,42 +137,18 @@ impl<const A: usize> Taxis<A> {
         }
     }
 
-    /// The biases on every actuator in `context` for features `f`, within
-    /// ±`max`. `joint` (0..1) blends two ways of limiting them: 0 clamps
-    /// each actuator on its own, so sums past the limit on every actuator
-    /// read as the same push on each and the turn between them is lost; 1
-    /// scales the whole vector down by its largest entry, so its direction
-    /// across the actuators (a turn) survives the limit.
-    pub fn biases(&self, context: usize, f: &[Fx; MAX_PAIRS], max: Fx, joint: Fx) -> [Fx; A] {
-        let Some(ws) = self.weights.get(context) else {
-            return [ZERO; A];
+    /// The bias on `actuator` in `context` for features `f`, within ±`max`.
+    pub fn bias(&self, context: usize, f: &[Fx; MAX_PAIRS], actuator: usize, max: Fx) -> Fx {
+        let Some(w) = self.weights.get(context).and_then(|c| c.get(actuator)) else {
+            return ZERO;
         };
-        let sums: [Fx; A] = core::array::from_fn(|a| {
-            ws[a]
-                .iter()
-                .zip(f)
-                .fold(ZERO, |s, (w, x)| s.saturating_add(w.saturating_mul(*x)))
-        });
+        let sum = w
+            .iter()
+            .zip(f)
+            .fold(ZERO, |s, (w, x)| s.saturating_add(w.saturating_mul(*x)));
         // A negative largest bias (hostile configuration) is none at all.
         let max = max.max(ZERO);
-        let clamped = sums.map(|s| s.clamp(-max, max));
-        let joint = joint.clamp(ZERO, ONE);
-        let largest = sums.iter().fold(ZERO, |m, s| m.max(s.saturating_abs()));
-        if joint == ZERO || largest <= max {
-            return clamped;
-        }
-        // One division a tick; the largest lands on ±max to the bit.
-        let scale = max.saturating_div(largest);
-        let mut out = clamped;
-        for (o, s) in out.iter_mut().zip(&sums) {
-            let scaled = if s.saturating_abs() == largest {
-                *o
-            } else {
-                s.saturating_mul(scale).clamp(-max, max)
-            };
-            *o += joint.saturating_mul(scaled - *o);
-        }
-        out
+        sum.clamp(-max, max)
     }
 
     /// Moves `context`'s weights by `rate · δ · e`.
@@ -242,9 +216,8 @@ mod tests {
         let mut t = Taxis::<2>::new();
         t.weights[0][0] = [ONE; MAX_PAIRS];
         let f = [ONE; MAX_PAIRS];
-        assert_eq!(t.biases(0, &f, -ONE, ZERO)[0], ZERO);
-        assert_eq!(t.biases(0, &f, -ONE, ONE)[0], ZERO);
-        assert_eq!(t.biases(0, &f, Fx::lit("0.5"), ZERO)[0], Fx::lit("0.5"));
+        assert_eq!(t.bias(0, &f, 0, -ONE), ZERO);
+        assert_eq!(t.bias(0, &f, 0, Fx::lit("0.5")), Fx::lit("0.5"));
     }
 
     #[test]
@@ -303,49 +276,18 @@ mod tests {
             t.learn(3, ONE, Fx::lit("0.05"));
         }
         let max = Fx::lit("0.3");
-        let b = t.biases(3, &f, max, ZERO);
-        assert!(b[1] > ZERO && b[0] < ZERO);
+        assert!(t.bias(3, &f, 1, max) > ZERO && t.bias(3, &f, 0, max) < ZERO);
         assert_eq!(
-            t.biases(0, &f, max, ZERO),
-            [ZERO; 2],
+            t.bias(0, &f, 1, max),
+            ZERO,
             "another context learned nothing"
         );
-        let before = b[1];
+        let before = t.bias(3, &f, 1, max);
         for _ in 0..50 {
             t.trace(&[Fx::lit("-0.2"), Fx::lit("0.2")], &f, Fx::lit("0.8"));
             t.learn(3, -ONE, Fx::lit("0.05"));
         }
-        assert!(t.biases(3, &f, max, ZERO)[1] < before);
-    }
-
-    #[test]
-    fn a_joint_limit_keeps_the_turn_that_clamping_each_actuator_flattens() {
-        // Both wheels slow for a lure on the left, the left one more: a
-        // left turn, at sums far past the limit.
-        let mut t = Taxis::<2>::new();
-        t.weights[1][0][0] = Fx::lit("-0.9");
-        t.weights[1][1][0] = Fx::lit("-0.3");
-        let f = [Fx::lit("0.6"), ZERO, ZERO, ZERO];
-        let max = Fx::lit("0.006");
-        let each = t.biases(1, &f, max, ZERO);
-        assert_eq!(each, [-max, -max], "clamped alone: no turn is left");
-        let joint = t.biases(1, &f, max, ONE);
-        assert_eq!(joint[0], -max, "the largest is at the limit");
-        let ratio = joint[1] / joint[0];
-        assert!(
-            (ratio - Fx::lit("0.3333")).abs() < Fx::lit("0.01"),
-            "the turn is kept: {joint:?}"
-        );
-        // Half way, half of each; inside the limit both ways agree.
-        let half = t.biases(1, &f, max, Fx::lit("0.5"));
-        assert!(half[1] < joint[1] && half[1] > each[1], "{half:?}");
-        // No actuator is told apart: swapped weights swap the biases.
-        let mut swapped = t.clone();
-        swapped.weights[1].swap(0, 1);
-        let b = swapped.biases(1, &f, max, ONE);
-        assert_eq!([b[1], b[0]], joint);
-        let wide = Fx::lit("0.9");
-        assert_eq!(t.biases(1, &f, wide, ZERO), t.biases(1, &f, wide, ONE));
+        assert!(t.bias(3, &f, 1, max) < before);
     }
 
     #[test]
@@ -385,7 +327,6 @@ mod tests {
             t.learn(0, ONE, ONE);
         }
         assert!(t.weights[0][0].iter().all(|w| *w <= WEIGHT_LIMIT));
-        assert_eq!(t.biases(0, &f, Fx::lit("0.3"), ZERO)[0], Fx::lit("0.3"));
-        assert_eq!(t.biases(0, &f, Fx::lit("0.3"), ONE)[0], Fx::lit("0.3"));
+        assert_eq!(t.bias(0, &f, 0, Fx::lit("0.3")), Fx::lit("0.3"));
     }
 }
