@@ -18,10 +18,10 @@ echo "::: the RV32 board image, which hil/tests/qemu_board.rs boots in QEMU"
 cargo build -p emergent-qemu --release --target riscv32imc-unknown-none-elf
 
 echo "::: tests (the README's test command, with every external tool required)"
-RIG_REQUIRE_TOOLS=1 cargo test --workspace
+RIG_REQUIRE_TOOLS=1 cargo test --workspace --release
 
 echo "::: ci/sweep/slurm.sh on a one-node Slurm cluster (with the rig the tests built)"
-RIG_REQUIRE_TOOLS=1 RIG=target/debug/rig ci/sweep/slurm-test.sh
+RIG_REQUIRE_TOOLS=1 RIG=target/release/rig ci/sweep/slurm-test.sh
 
 echo "::: firmware for the ESP32-C3 target (no std may leak in)"
 cargo build -p emergent-firmware -p emergent-station --release --target riscv32imc-unknown-none-elf

@@ -5,7 +5,7 @@
 # resumes past the runs it had finished), and checks that the merged tables
 # are byte for byte those of the same sweep run locally.
 #
-#   ci/sweep/slurm-test.sh                 # RIG defaults to target/debug/rig
+#   ci/sweep/slurm-test.sh                 # RIG defaults to target/release/rig
 #
 # Without Slurm and munge (apt-get install slurm-wlm munge, as ci/install.sh
 # does) it skips with a loud message and exits 0; RIG_REQUIRE_TOOLS=1 makes
@@ -40,7 +40,7 @@ if [ ${#missing[@]} -gt 0 ]; then
   exit 0
 fi
 
-rig=${RIG:-$root/target/debug/rig}
+rig=${RIG:-$root/target/release/rig}
 [[ $rig == */* ]] || rig=$(command -v "$rig") || die "RIG=$RIG is not on PATH"
 [ -x "$rig" ] || die "no rig binary at $rig (build it: cargo build -p emergent-hil --bin rig)"
 rig=$(cd "$(dirname "$rig")" && pwd)/$(basename "$rig")
