@@ -42,7 +42,7 @@ fi
 
 rig=${RIG:-$root/target/release/rig}
 [[ $rig == */* ]] || rig=$(command -v "$rig") || die "RIG=$RIG is not on PATH"
-[ -x "$rig" ] || die "no rig binary at $rig (build it: cargo build -p emergent-hil --bin rig)"
+[ -x "$rig" ] || die "no rig binary at $rig (build it: cargo build --release -p emergent-hil --bin rig)"
 rig=$(cd "$(dirname "$rig")" && pwd)/$(basename "$rig")
 
 # --- the temporary folder and the cleanup ----------------------------------
