@@ -44,6 +44,58 @@ const T_975: [f64; 30] = [
     2.052, 2.048, 2.045, 2.042,
 ];
 
+/// One-sided 80 % quantiles of Student's t for 1..=30 degrees of freedom;
+/// 0.842 beyond: the power term of a sample-size estimate.
+const T_80: [f64; 30] = [
+    1.376, 1.061, 0.978, 0.941, 0.920, 0.906, 0.896, 0.889, 0.883, 0.879, 0.876, 0.873, 0.870,
+    0.868, 0.866, 0.865, 0.863, 0.862, 0.861, 0.860, 0.859, 0.858, 0.858, 0.857, 0.856, 0.856,
+    0.855, 0.855, 0.854, 0.854,
+];
+
+/// `t_{0.975} + t_{0.80}` at `df` degrees of freedom (at least 1).
+fn power_quantiles(df: usize) -> f64 {
+    let at = df.max(1) - 1;
+    T_975.get(at).copied().unwrap_or(1.96) + T_80.get(at).copied().unwrap_or(0.842)
+}
+
+/// What a paired comparison can tell apart, so that the next sweep is
+/// sized by the spread this one measured rather than by hope (paired t,
+/// two-sided 5 %, power 80 %; the usual approximation).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Power {
+    /// The smallest true difference that these seeds would find (an
+    /// interval excluding 0) four times in five.
+    pub detectable: f64,
+    /// Seeds that would find the observed difference four times in five;
+    /// `None` when the observed difference is 0 or would need more than
+    /// [`Power::MAX_SEEDS`].
+    pub seeds_needed: Option<usize>,
+}
+
+impl Power {
+    /// The largest sample size searched.
+    pub const MAX_SEEDS: usize = 10_000;
+
+    /// From the per-seed differences; `None` below two seeds.
+    pub fn of(differences: &[f64]) -> Option<Power> {
+        let n = differences.len();
+        if n < 2 {
+            return None;
+        }
+        let mean = differences.iter().sum::<f64>() / n as f64;
+        let sd =
+            (differences.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt();
+        let smallest = |seeds: usize| power_quantiles(seeds - 1) * sd / (seeds as f64).sqrt();
+        let seeds_needed = (mean != 0.0)
+            .then(|| (2..=Self::MAX_SEEDS).find(|&m| smallest(m) <= mean.abs()))
+            .flatten();
+        Some(Power {
+            detectable: smallest(n),
+            seeds_needed,
+        })
+    }
+}
+
 impl Estimate {
     /// Mean and t-interval of `values`; a single sample has an interval of
     /// its value alone, none has `None`.
@@ -218,6 +270,9 @@ pub struct Paired {
     pub axes: Vec<(String, String)>,
     /// Per [`PAIRED`] figure: the interval of the per-seed differences.
     pub differences: BTreeMap<String, Estimate>,
+    /// Per [`PAIRED`] figure: what these seeds can detect.
+    #[serde(default)]
+    pub power: BTreeMap<String, Power>,
 }
 
 /// The merged table.
@@ -280,21 +335,25 @@ fn paired(order: &[GroupKey], members: &BTreeMap<GroupKey, Vec<&Row>>) -> Vec<Pa
             let full = members.get(&("full".to_owned(), key.1.clone()))?;
             let full = by_seed(full);
             let other = by_seed(&members[key]);
-            let differences = PAIRED
-                .iter()
-                .enumerate()
-                .filter_map(|(i, (figure, _))| {
-                    let d: Vec<f64> = other
-                        .iter()
-                        .filter_map(|(seed, o)| Some(full.get(seed)?[i]? - o[i]?))
-                        .collect();
-                    Estimate::of(&d).map(|e| ((*figure).to_owned(), e))
-                })
-                .collect();
+            let mut differences = BTreeMap::new();
+            let mut power = BTreeMap::new();
+            for (i, (figure, _)) in PAIRED.iter().enumerate() {
+                let d: Vec<f64> = other
+                    .iter()
+                    .filter_map(|(seed, o)| Some(full.get(seed)?[i]? - o[i]?))
+                    .collect();
+                if let Some(e) = Estimate::of(&d) {
+                    differences.insert((*figure).to_owned(), e);
+                }
+                if let Some(p) = Power::of(&d) {
+                    power.insert((*figure).to_owned(), p);
+                }
+            }
             Some(Paired {
                 condition: key.0.clone(),
                 axes: key.1.clone(),
                 differences,
+                power,
             })
         })
         .collect()
@@ -716,18 +775,48 @@ fn markdown(table: &Table) -> String {
         out.push_str(&"---|".repeat(PAIRED.len()));
         out.push('\n');
         for p in &table.paired {
-            let mut name = p.condition.clone();
-            for (k, v) in &p.axes {
-                let _ = write!(name, " {}={v}", k.rsplit('.').next().unwrap_or(k));
-            }
-            let _ = write!(out, "| {name} |");
+            let _ = write!(out, "| {} |", paired_label(p));
             for (key, _) in PAIRED {
                 let _ = write!(out, " {} |", cell(p.differences.get(key)));
             }
             out.push('\n');
         }
+        out.push_str("\nWhat these seeds can tell apart (paired t, 5 % two-sided, 80 % power): the smallest difference they would detect four times in five, and (in brackets) the seeds that the observed difference, of either sign, would need:\n\n| condition |");
+        for (_, heading) in PAIRED {
+            let _ = write!(out, " {heading} |");
+        }
+        out.push_str("\n|---|");
+        out.push_str(&"---|".repeat(PAIRED.len()));
+        out.push('\n');
+        for p in &table.paired {
+            let _ = write!(out, "| {} |", paired_label(p));
+            for (key, _) in PAIRED {
+                let _ = write!(out, " {} |", power_cell(p.power.get(key)));
+            }
+            out.push('\n');
+        }
     }
     out
+}
+
+/// A paired row's condition with its axis values.
+fn paired_label(p: &Paired) -> String {
+    let mut name = p.condition.clone();
+    for (k, v) in &p.axes {
+        let _ = write!(name, " {}={v}", k.rsplit('.').next().unwrap_or(k));
+    }
+    name
+}
+
+/// A power figure as `detectable (seeds needed)`.
+fn power_cell(p: Option<&Power>) -> String {
+    match p {
+        None => "n/a".into(),
+        Some(p) => match p.seeds_needed {
+            Some(m) => format!("{:.3} ({m})", p.detectable),
+            None => format!("{:.3} (> {})", p.detectable, Power::MAX_SEEDS),
+        },
+    }
 }
 
 /// The learning and survival curves, as SVG file names and their text.
@@ -1028,6 +1117,34 @@ mod tests {
         assert!(close(&d["self_dock_rate_gain_per_h"], 0.0), "{d:?}");
         let e = &d["self_docks_per_alive_h"];
         assert!(e.low < 0.3 && e.high > 0.3, "{e:?}");
+        // No difference at all in the gain: no number of seeds finds it.
+        assert_eq!(
+            paired[0].power["self_dock_rate_gain_per_h"].seeds_needed,
+            None
+        );
+    }
+
+    #[test]
+    fn power_sizes_the_next_sweep_by_the_measured_spread() {
+        // Mean 1, sd 1 over 5 seeds: (2.776 + 0.941) · 1 / √5.
+        let d = [0.0, 0.0, 1.0, 2.0, 2.0];
+        let sd = 1.0;
+        let p = Power::of(&d).expect("five seeds");
+        assert!(
+            (p.detectable - 3.717 * sd / 5f64.sqrt()).abs() < 1e-9,
+            "{p:?}"
+        );
+        // The observed difference of 1 is below what five seeds detect, so
+        // it needs more; the found size is the first that is enough.
+        let m = p.seeds_needed.expect("a nonzero difference");
+        let smallest = |m: usize| power_quantiles(m - 1) * sd / (m as f64).sqrt();
+        assert!(m > 5 && smallest(m) <= 1.0 && smallest(m - 1) > 1.0, "{m}");
+        // A larger effect on the same spread needs fewer seeds; a tiny one, more than searched.
+        let big: Vec<f64> = d.iter().map(|x| x + 3.0).collect();
+        assert!(Power::of(&big).and_then(|p| p.seeds_needed).expect("big") < m);
+        let tiny: Vec<f64> = d.iter().map(|x| x - 1.0 + 1e-4).collect();
+        assert_eq!(Power::of(&tiny).expect("five").seeds_needed, None);
+        assert_eq!(Power::of(&[1.0]), None);
     }
 
     #[test]
