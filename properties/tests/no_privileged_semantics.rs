@@ -9,7 +9,6 @@
 //! - Renaming channels changes nothing.
 //! - The core's source names no channel.
 
-use emergent_firmware::fixed_point::Fx;
 use emergent_firmware::frame::SensorFrame;
 use emergent_firmware::organism::coupling::{ChargeSource, Transform};
 use emergent_firmware::organism::{Organism, OrganismConfig};
@@ -50,13 +49,6 @@ fn configured_pair(
     Ok((x, y))
 }
 
-/// `config` with the taxis learning projected at its clamp or not: either
-/// way no channel may be told apart.
-fn with_taxis_projected(mut config: OrganismConfig<S, A>, on: bool) -> OrganismConfig<S, A> {
-    config.params.taxis_projected = if on { Fx::ONE } else { Fx::ZERO };
-    config
-}
-
 /// A plausible prefix of `base`'s body (so the loop really learns), then
 /// anything.
 fn learning_stream(
@@ -79,9 +71,8 @@ proptest! {
         raw in any_frames(120),
         plausible in 0u32..300,
         seed in any::<u64>(),
-        projected in any::<bool>(),
     ) {
-        let base = with_taxis_projected(config(seed), projected);
+        let base = config(seed);
         // perm[old] = new position of channel `old`.
         let mut permuted = base.clone();
         for (old, ch) in base.schema.sensors.iter().enumerate() {
@@ -122,9 +113,8 @@ proptest! {
         raw in any_frames(120),
         plausible in 0u32..300,
         seed in any::<u64>(),
-        projected in any::<bool>(),
     ) {
-        let base = with_taxis_projected(config(seed), projected);
+        let base = config(seed);
         let active = base.schema.actuators.len();
         prop_assume!(perm[..active].iter().all(|p| *p < active));
         let mut permuted = base.clone();

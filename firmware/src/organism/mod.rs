@@ -704,16 +704,6 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
             life.traces
                 .credit(&mut life.memory, &d.traces, advantage, p.credit_rate);
         }
-        // The taxis features: slow readings where a channel has them.
-        let mut steer = [ZERO; S];
-        for (i, ch) in sensors.iter().enumerate() {
-            steer[i] = if ch.place_bins > 0 {
-                life.slow[i]
-            } else {
-                now[i]
-            };
-        }
-        let features = d.pairs.features(&steer[..n]);
         if !ab.no_taxis && life.age > 0 {
             // Keeping what paid (off unless `taxis_keep`): while fed the
             // actor learns nothing new (a feeding's steady reward would
@@ -725,13 +715,8 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
             } else {
                 ZERO
             };
-            life.taxis.learn(
-                actor_context,
-                advantage,
-                p.taxis_rate * (ONE - fed),
-                &features,
-                (p.taxis_projected != ZERO).then_some(p.taxis_max),
-            );
+            life.taxis
+                .learn(actor_context, advantage, p.taxis_rate * (ONE - fed));
             if keeping {
                 let back = if life.age.is_multiple_of(TAXIS_RETURN_EVERY) {
                     d.taxis_return_gain
@@ -744,6 +729,16 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
         let in_charge_drive =
             in_charge(&drives, life.previous_in_charge, &life.relief_trend, d.fed);
         let in_charge = in_charge_drive.map_or(0, |v| v as u32 + 1);
+        // The taxis features: slow readings where a channel has them.
+        let mut steer = [ZERO; S];
+        for (i, ch) in sensors.iter().enumerate() {
+            steer[i] = if ch.place_bins > 0 {
+                life.slow[i]
+            } else {
+                now[i]
+            };
+        }
+        let features = d.pairs.features(&steer[..n]);
         let context = keys::mix32(place_key ^ (in_charge << 28)) as u16;
 
         // 7. Act.

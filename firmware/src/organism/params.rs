@@ -131,11 +131,6 @@ pub struct OrganismParams {
     pub taxis_trace: Fx,
     /// Largest taxis bias per actuator, as a share of its range.
     pub taxis_max: Fx,
-    /// Any value but 0: the taxis actor stops moving an actuator's weights
-    /// further out once its bias is at [`OrganismParams::taxis_max`] (past
-    /// the clamp the policy's gradient is zero), so they stay where the
-    /// bias still follows them and a learned turn is not flattened.
-    pub taxis_projected: Fx,
     /// Time constant of the running mean of the TD error in each context
     /// (the variable in charge). Contingency credit and the taxis actor
     /// learn from the TD error less that mean, the advantage: an hour on
@@ -228,8 +223,6 @@ impl OrganismParams {
         // Biases add up in the AR(1) baseline to bias / (1 − ρ): 0.006 can
         // move a wheel by a fifth of its range.
         taxis_max: Fx::lit("0.006"),
-        // Off: the weights learn past the clamp, as the taxis was built.
-        taxis_projected: Fx::ZERO,
         // Off: with 600 (thirty seconds) the taxis actor learned to turn
         // toward the beacon while hungry in 3 of 4 lives (without, it
         // turned away), but self-docks did not rise: −0.08 per alive-hour
@@ -279,7 +272,7 @@ macro_rules! specs {
 }
 
 /// Every scalar parameter, with its range.
-pub const PARAMS: [ParamSpec; 37] = specs![
+pub const PARAMS: [ParamSpec; 36] = specs![
     persistence: FRACTION,
     noise_floor: FRACTION,
     noise_ceiling: FRACTION,
@@ -313,7 +306,6 @@ pub const PARAMS: [ParamSpec; 37] = specs![
     taxis_rate: FRACTION,
     taxis_trace: FRACTION,
     taxis_max: FRACTION,
-    taxis_projected: FRACTION,
     advantage_tau_ticks: TAU_OR_OFF,
     taxis_keep: FRACTION,
     taxis_return_tau_ticks: TAU_OR_OFF,

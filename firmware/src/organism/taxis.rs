@@ -109,13 +109,6 @@ impl MirrorPairs {
     }
 }
 
-/// `w · f`, saturating.
-fn dot(w: &[Fx; MAX_PAIRS], f: &[Fx; MAX_PAIRS]) -> Fx {
-    w.iter()
-        .zip(f)
-        .fold(ZERO, |s, (w, x)| s.saturating_add(w.saturating_mul(*x)))
-}
-
 /// The actor's weights and eligibility: life state.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Taxis<const A: usize> {
@@ -149,42 +142,27 @@ impl<const A: usize> Taxis<A> {
         let Some(w) = self.weights.get(context).and_then(|c| c.get(actuator)) else {
             return ZERO;
         };
-        let sum = dot(w, f);
+        let sum = w
+            .iter()
+            .zip(f)
+            .fold(ZERO, |s, (w, x)| s.saturating_add(w.saturating_mul(*x)));
         // A negative largest bias (hostile configuration) is none at all.
         let max = max.max(ZERO);
         sum.clamp(-max, max)
     }
 
-    /// Moves `context`'s weights by `rate · δ · e`. With a `projected`
-    /// limit, an actuator whose bias at features `f` is already at ±limit
-    /// and would move further out keeps its weights: past the clamp the
-    /// bias no longer depends on them, so the policy's gradient is zero.
-    pub fn learn(
-        &mut self,
-        context: usize,
-        td_error: Fx,
-        rate: Fx,
-        f: &[Fx; MAX_PAIRS],
-        projected: Option<Fx>,
-    ) {
+    /// Moves `context`'s weights by `rate · δ · e`.
+    pub fn learn(&mut self, context: usize, td_error: Fx, rate: Fx) {
         let Some(ws) = self.weights.get_mut(context) else {
             return;
         };
         let step = rate.saturating_mul(td_error.clamp(-ONE, ONE));
         for (w, e) in ws.iter_mut().zip(&self.eligibility) {
-            let mut next = *w;
-            for (n, e) in next.iter_mut().zip(e) {
-                *n = n
+            for (w, e) in w.iter_mut().zip(e) {
+                *w = w
                     .saturating_add(step.saturating_mul(*e))
                     .clamp(-WEIGHT_LIMIT, WEIGHT_LIMIT);
             }
-            if let Some(limit) = projected {
-                let (now, then) = (dot(w, f).abs(), dot(&next, f).abs());
-                if now >= limit.max(ZERO) && then > now {
-                    continue;
-                }
-            }
-            *w = next;
         }
     }
 
@@ -295,7 +273,7 @@ mod tests {
         let f = [Fx::lit("0.5"), ZERO, ZERO, ZERO];
         for _ in 0..50 {
             t.trace(&[Fx::lit("-0.2"), Fx::lit("0.2")], &f, Fx::lit("0.8"));
-            t.learn(3, ONE, Fx::lit("0.05"), &[ZERO; MAX_PAIRS], None);
+            t.learn(3, ONE, Fx::lit("0.05"));
         }
         let max = Fx::lit("0.3");
         assert!(t.bias(3, &f, 1, max) > ZERO && t.bias(3, &f, 0, max) < ZERO);
@@ -307,35 +285,9 @@ mod tests {
         let before = t.bias(3, &f, 1, max);
         for _ in 0..50 {
             t.trace(&[Fx::lit("-0.2"), Fx::lit("0.2")], &f, Fx::lit("0.8"));
-            t.learn(3, -ONE, Fx::lit("0.05"), &[ZERO; MAX_PAIRS], None);
+            t.learn(3, -ONE, Fx::lit("0.05"));
         }
         assert!(t.bias(3, &f, 1, max) < before);
-    }
-
-    #[test]
-    fn projected_weights_stop_at_the_clamp_and_still_come_back() {
-        let f = [Fx::lit("0.5"), ZERO, ZERO, ZERO];
-        let max = Fx::lit("0.01");
-        let (mut free, mut projected) = (Taxis::<1>::new(), Taxis::<1>::new());
-        for _ in 0..200 {
-            for t in [&mut free, &mut projected] {
-                t.trace(&[Fx::lit("0.2")], &f, Fx::lit("0.8"));
-            }
-            free.learn(0, ONE, Fx::lit("0.05"), &f, None);
-            projected.learn(0, ONE, Fx::lit("0.05"), &f, Some(max));
-        }
-        // Both biases sit at the clamp; only the free weights went on past it.
-        assert_eq!(free.bias(0, &f, 0, max), max);
-        assert_eq!(projected.bias(0, &f, 0, max), max);
-        let (w_free, w_projected) = (free.weights[0][0][0], projected.weights[0][0][0]);
-        assert!(w_projected * f[0] < max * 2, "{w_projected:?}");
-        assert!(
-            w_free > w_projected * 10,
-            "{w_free:?} against {w_projected:?}"
-        );
-        // Punished, the projected weights leave the clamp at once.
-        projected.learn(0, -ONE, Fx::lit("0.05"), &f, Some(max));
-        assert!(projected.bias(0, &f, 0, max) < max);
     }
 
     #[test]
@@ -372,7 +324,7 @@ mod tests {
         let f = [ONE; MAX_PAIRS];
         for _ in 0..10_000 {
             t.trace(&[ONE], &f, ONE);
-            t.learn(0, ONE, ONE, &[ZERO; MAX_PAIRS], None);
+            t.learn(0, ONE, ONE);
         }
         assert!(t.weights[0][0].iter().all(|w| *w <= WEIGHT_LIMIT));
         assert_eq!(t.bias(0, &f, 0, Fx::lit("0.3")), Fx::lit("0.3"));

@@ -17,8 +17,8 @@ use crate::organism::OrganismConfig;
 use postcard::take_from_bytes;
 
 /// Format tag of the configuration encoding this build writes and reads
-/// (4: `taxis_projected` in the parameters).
-pub const CONFIG_FORMAT: u8 = 4;
+/// (3: `taxis_keep` and `taxis_return_tau_ticks` in the parameters).
+pub const CONFIG_FORMAT: u8 = 3;
 
 /// Writes the canonical encoding of `config` into `out`; returns its length.
 pub fn encode_config<const S: usize, const A: usize>(

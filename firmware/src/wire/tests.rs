@@ -325,7 +325,6 @@ fn worst_config() -> OrganismConfig<S, A> {
         taxis_rate: low,
         taxis_trace: low,
         taxis_max: low,
-        taxis_projected: low,
         advantage_tau_ticks: low,
         taxis_keep: low,
         taxis_return_tau_ticks: low,
