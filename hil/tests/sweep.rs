@@ -132,6 +132,15 @@ fn a_resumed_sweep_skips_finished_runs_and_an_invalid_run_is_a_failed_row() {
     );
     assert_eq!(Row::read_all(&out).expect("rows"), rows_before);
 
+    // A finished row brought over from another sweep file (another place
+    // in its plan) is done, and takes this plan's place.
+    let mut moved = rows_before[1].clone();
+    moved.index += 100;
+    moved.write(&out).expect("rewrite a row");
+    let carried = sweep::sweep(&file, &options(&out, 2, shard)).expect("resume");
+    assert_eq!((carried.skipped, carried.finished), (6, 0));
+    assert_eq!(Row::read_all(&out).expect("rows"), rows_before);
+
     // A lost row is the one run done again.
     let lost = &rows_before[0].id;
     std::fs::remove_file(Row::path(&out, lost)).expect("remove a row");

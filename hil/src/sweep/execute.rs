@@ -87,7 +87,13 @@ pub fn sweep(sweep: &SweepFile, options: &SweepOptions) -> Result<SweepOutcome, 
         // A damaged row counts as missing, and a row of another scenario
         // (the sweep file changed) as stale: the run is done again.
         match Row::read(&Row::path(&options.out_dir, &run.id)) {
-            Ok(row) if row.scenario == run.scenario_toml => {
+            Ok(mut row) if row.scenario == run.scenario_toml => {
+                // A row brought over from another sweep file takes this
+                // plan's place, so the table keeps this sweep's order.
+                if row.index != run.index {
+                    row.index = run.index;
+                    row.write(&options.out_dir)?;
+                }
                 skipped += 1;
                 continue;
             }
