@@ -52,6 +52,16 @@ const T_80: [f64; 30] = [
     0.855, 0.855, 0.854, 0.854,
 ];
 
+/// The mean of `values` (not empty).
+fn mean(values: &[f64]) -> f64 {
+    values.iter().sum::<f64>() / values.len() as f64
+}
+
+/// The sample variance of `values` (two or more) about their `mean`.
+fn sample_variance(values: &[f64], mean: f64) -> f64 {
+    values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (values.len() - 1) as f64
+}
+
 /// `t_{0.975} + t_{0.80}` at `df` degrees of freedom (at least 1).
 fn power_quantiles(df: usize) -> f64 {
     let at = df.max(1) - 1;
@@ -82,9 +92,8 @@ impl Power {
         if n < 2 {
             return None;
         }
-        let mean = differences.iter().sum::<f64>() / n as f64;
-        let sd =
-            (differences.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt();
+        let mean = mean(differences);
+        let sd = sample_variance(differences, mean).sqrt();
         let smallest = |seeds: usize| power_quantiles(seeds - 1) * sd / (seeds as f64).sqrt();
         let seeds_needed = (mean != 0.0)
             .then(|| (2..=Self::MAX_SEEDS).find(|&m| smallest(m) <= mean.abs()))
@@ -104,7 +113,7 @@ impl Estimate {
         if n == 0 {
             return None;
         }
-        let mean = values.iter().sum::<f64>() / n as f64;
+        let mean = mean(values);
         if n == 1 {
             return Some(Estimate {
                 n,
@@ -113,7 +122,7 @@ impl Estimate {
                 high: mean,
             });
         }
-        let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+        let var = sample_variance(values, mean);
         let t = T_975.get(n - 2).copied().unwrap_or(1.96);
         let half = t * (var / n as f64).sqrt();
         Some(Estimate {
@@ -767,36 +776,44 @@ fn markdown(table: &Table) -> String {
         out.push('\n');
     }
     if !table.paired.is_empty() {
-        out.push_str("\nPaired by seed, full − condition (95 % interval; excluding 0 means the difference is beyond chance):\n\n| condition |");
-        for (_, heading) in PAIRED {
-            let _ = write!(out, " {heading} |");
-        }
-        out.push_str("\n|---|");
-        out.push_str(&"---|".repeat(PAIRED.len()));
-        out.push('\n');
-        for p in &table.paired {
-            let _ = write!(out, "| {} |", paired_label(p));
-            for (key, _) in PAIRED {
-                let _ = write!(out, " {} |", cell(p.differences.get(key)));
-            }
-            out.push('\n');
-        }
-        out.push_str("\nWhat these seeds can tell apart (paired t, 5 % two-sided, 80 % power): the smallest difference they would detect four times in five, and (in brackets) the seeds that the observed difference, of either sign, would need:\n\n| condition |");
-        for (_, heading) in PAIRED {
-            let _ = write!(out, " {heading} |");
-        }
-        out.push_str("\n|---|");
-        out.push_str(&"---|".repeat(PAIRED.len()));
-        out.push('\n');
-        for p in &table.paired {
-            let _ = write!(out, "| {} |", paired_label(p));
-            for (key, _) in PAIRED {
-                let _ = write!(out, " {} |", power_cell(p.power.get(key)));
-            }
-            out.push('\n');
-        }
+        paired_table(
+            &mut out,
+            "Paired by seed, full − condition (95 % interval; excluding 0 means the difference is beyond chance):",
+            table,
+            |p, key| cell(p.differences.get(key)),
+        );
+        paired_table(
+            &mut out,
+            "What these seeds can tell apart (paired t, 5 % two-sided, 80 % power): the smallest difference they would detect four times in five, and (in brackets) the seeds that the observed difference, of either sign, would need:",
+            table,
+            |p, key| power_cell(p.power.get(key)),
+        );
     }
     out
+}
+
+/// One markdown table of the paired comparisons under `intro`, a cell per
+/// [`PAIRED`] figure.
+fn paired_table(
+    out: &mut String,
+    intro: &str,
+    table: &Table,
+    cell_of: impl Fn(&Paired, &str) -> String,
+) {
+    let _ = write!(out, "\n{intro}\n\n| condition |");
+    for (_, heading) in PAIRED {
+        let _ = write!(out, " {heading} |");
+    }
+    out.push_str("\n|---|");
+    out.push_str(&"---|".repeat(PAIRED.len()));
+    out.push('\n');
+    for p in &table.paired {
+        let _ = write!(out, "| {} |", paired_label(p));
+        for (key, _) in PAIRED {
+            let _ = write!(out, " {} |", cell_of(p, key));
+        }
+        out.push('\n');
+    }
 }
 
 /// A paired row's condition with its axis values.
