@@ -14,7 +14,7 @@ use std::time::{Duration, Instant};
 
 use emergent_hil::link::board_emu::BoardEmu;
 use emergent_hil::link::native::NativeLink;
-use emergent_hil::link::serial::{SerialLink, SerialOptions};
+use emergent_hil::link::serial::{Eager, PTY_SPIN, SerialLink, SerialOptions};
 use emergent_hil::lockstep::{self, Outputs, RunOptions, Watch};
 use emergent_hil::progress::Progress;
 use emergent_hil::scenario::Scenario;
@@ -44,18 +44,45 @@ fn options(out_dir: PathBuf, backend: &str) -> RunOptions {
     }
 }
 
-/// Wall time and ticks of one run through `backend` (`native` or `board-emu`).
-fn run(scenario: &Scenario, backend: &str, dir: &Path) -> (Duration, u64) {
-    let out = dir.join(backend);
+/// How the run reaches the firmware.
+#[derive(Clone, Copy, PartialEq)]
+enum Line {
+    Native,
+    /// A pty whose reads sleep in `poll` until bytes arrive.
+    PtySleeping,
+    /// A pty read eagerly ([`Eager`]), as `--backend board-emu` reads it.
+    PtyEager,
+}
+
+impl Line {
+    fn label(self) -> &'static str {
+        match self {
+            Self::Native => "native",
+            Self::PtySleeping => "board-emu, sleeping reads",
+            Self::PtyEager => "board-emu, eager reads",
+        }
+    }
+}
+
+/// Wall time and ticks of one run through `line`.
+fn run(scenario: &Scenario, line: Line, dir: &Path) -> (Duration, u64) {
+    let out = dir.join(line.label());
     let started = Instant::now();
-    let outcome = if backend == "native" {
+    let outcome = if line == Line::Native {
         let mut link = NativeLink::new(600).expect("native link");
-        lockstep::run(scenario, &mut link, &options(out, backend))
+        lockstep::run(scenario, &mut link, &options(out, "native"))
     } else {
         let (host, board) = TTYPort::pair().expect("a pseudo-terminal pair");
-        let emu = BoardEmu::spawn(board).expect("the emulator starts");
-        let mut link = SerialLink::open(Box::new(host), SerialOptions::default()).expect("hello");
-        let outcome = lockstep::run(scenario, &mut link, &options(out, backend));
+        let spin = if line == Line::PtyEager {
+            PTY_SPIN
+        } else {
+            Duration::ZERO
+        };
+        let eager = |port: TTYPort| Eager::new(Box::new(port), spin).expect("a pty timeout");
+        let emu = BoardEmu::spawn(eager(board)).expect("the emulator starts");
+        let mut link =
+            SerialLink::over(Box::new(eager(host)), SerialOptions::default()).expect("hello");
+        let outcome = lockstep::run(scenario, &mut link, &options(out, "board-emu"));
         drop(link);
         drop(emu);
         outcome
@@ -82,37 +109,36 @@ fn main() {
         return;
     }
     let dir = std::env::temp_dir().join(format!("emergent-serial-bench-{}", std::process::id()));
-    let cases = [
-        ("reference", "native"),
-        ("reference", "board-emu"),
-        ("fast", "native"),
-        ("fast", "board-emu"),
-    ];
-    let scenarios = [scenario("reference"), scenario("fast")];
-    let mut wall = [Duration::ZERO; 4];
-    let mut ticks = [0u64; 4];
+    let lines = [Line::Native, Line::PtySleeping, Line::PtyEager];
+    let fidelities = ["reference", "fast"];
+    let scenarios = fidelities.map(scenario);
+    let mut wall = [[Duration::ZERO; 3]; 2];
+    let mut ticks = [[0u64; 3]; 2];
     for _ in 0..rounds {
-        for (i, (fidelity, backend)) in cases.iter().enumerate() {
-            let s = &scenarios[usize::from(*fidelity == "fast")];
-            let (t, n) = run(s, backend, &dir);
-            wall[i] += t;
-            ticks[i] += n;
+        for (f, scenario) in scenarios.iter().enumerate() {
+            for (l, line) in lines.iter().enumerate() {
+                let (t, n) = run(scenario, *line, &dir);
+                wall[f][l] += t;
+                ticks[f][l] += n;
+            }
         }
     }
     let _ = std::fs::remove_dir_all(&dir);
-    let rate = |i: usize| ticks[i] as f64 / wall[i].as_secs_f64();
-    for (i, (fidelity, backend)) in cases.iter().enumerate() {
+    let rate = |f: usize, l: usize| ticks[f][l] as f64 / wall[f][l].as_secs_f64();
+    for (f, fidelity) in fidelities.iter().enumerate() {
+        for (l, line) in lines.iter().enumerate() {
+            println!(
+                "lockstep, {fidelity} twin, {}: {:.0} round trips per second ({} ticks in {:.2} s)",
+                line.label(),
+                rate(f, l),
+                ticks[f][l],
+                wall[f][l].as_secs_f64()
+            );
+        }
         println!(
-            "lockstep, {fidelity} twin, {backend}: {:.0} round trips per second ({} ticks in {:.2} s)",
-            rate(i),
-            ticks[i],
-            wall[i].as_secs_f64()
-        );
-    }
-    for (fidelity, native, serial) in [("reference", 0, 1), ("fast", 2, 3)] {
-        println!(
-            "lockstep, {fidelity} twin: the serial line keeps {:.0} % of native's rate (same run)",
-            100.0 * rate(serial) / rate(native)
+            "lockstep, {fidelity} twin: of native's rate, sleeping reads keep {:.0} %, eager reads {:.0} % (same run)",
+            100.0 * rate(f, 1) / rate(f, 0),
+            100.0 * rate(f, 2) / rate(f, 0)
         );
     }
 }

@@ -24,7 +24,7 @@ use crate::link::budget::LinkBudget;
 use crate::link::faults::FaultyStream;
 use crate::link::native::NativeLink;
 use crate::link::qemu::{self, QemuLink};
-use crate::link::serial::{self, ByteStream, SerialLink, SerialOptions};
+use crate::link::serial::{self, ByteStream, Eager, PTY_SPIN, SerialLink, SerialOptions};
 use crate::scenario::{Scenario, scenario_stream_seed};
 
 /// The baud rate of `serial:PORT` without `@BAUD`.
@@ -178,20 +178,18 @@ pub fn open_link(
         });
     }
     // The port as the link sees it: through the scenario's faults, if any.
-    let line = |port: Box<dyn serialport::SerialPort>,
-                reset_button: Option<Arc<AtomicBool>>|
-     -> Result<Box<dyn ByteStream>, RigError> {
-        let port = serial::polled(port)?;
-        Ok(match scenario.faults {
-            Some(plan) => Box::new(FaultyStream::new(
-                port,
-                plan,
-                scenario_stream_seed(scenario.run.seed, "fault"),
-                reset_button,
-            )),
-            None => Box::new(port),
-        })
-    };
+    let line =
+        |port: Box<dyn ByteStream>, reset_button: Option<Arc<AtomicBool>>| -> Box<dyn ByteStream> {
+            match scenario.faults {
+                Some(plan) => Box::new(FaultyStream::new(
+                    port,
+                    plan,
+                    scenario_stream_seed(scenario.run.seed, "fault"),
+                    reset_button,
+                )),
+                None => port,
+            }
+        };
     Ok(match backend {
         Backend::Native => alone(native_link(scenario)?),
         Backend::BoardEmu => {
@@ -199,8 +197,13 @@ pub fn open_link(
                 port: "a new pty pair".into(),
                 source: e,
             })?;
-            let emulator = BoardEmu::spawn(board)?;
-            let stream = line(Box::new(host), Some(emulator.reset_button()))?;
+            // Both ends of the pty read eagerly: a lockstep exchange is
+            // quicker than a sleeping reader's wakeup.
+            let emulator = BoardEmu::spawn(Eager::new(Box::new(board), PTY_SPIN)?)?;
+            let stream = line(
+                Box::new(Eager::new(Box::new(host), PTY_SPIN)?),
+                Some(emulator.reset_button()),
+            );
             let options = SerialOptions::fitted(None, snapshot_every_ticks);
             OpenedLink {
                 link: Box::new(SerialLink::over(stream, options)?),
@@ -228,7 +231,8 @@ pub fn open_link(
                 None => None,
             };
             let options = SerialOptions::fitted(Some(*baud), snapshot_every_ticks);
-            let mut link = SerialLink::over(line(opened, None)?, options)?;
+            let mut link =
+                SerialLink::over(line(Box::new(serial::polled(opened)?), None), options)?;
             // A board on USB that re-enumerates comes back under its name
             // (without the scenario's [faults]: they were for the first).
             let (name, baud) = (port.clone(), *baud);

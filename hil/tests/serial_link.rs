@@ -486,3 +486,39 @@ fn rig_board_emu_serves_a_second_host_after_the_first_goes_away() {
     assert_eq!(first_host, native);
     assert_eq!(second_host, native, "the second host's run differs");
 }
+
+#[test]
+fn an_eager_pty_reads_what_arrives_while_it_spins_and_times_out_on_silence() {
+    use std::io::{ErrorKind, Read, Write};
+    use std::time::Duration;
+
+    use emergent_hil::link::serial::Eager;
+
+    let Some((host, mut board)) = pty_pair() else {
+        return;
+    };
+    let mut eager = Eager::new(Box::new(host), Duration::from_millis(50)).expect("a pty timeout");
+    let mut buf = [0u8; 16];
+    let silent = eager.read(&mut buf).expect_err("nothing was written");
+    assert_eq!(silent.kind(), ErrorKind::TimedOut);
+
+    let writer = std::thread::spawn(move || {
+        std::thread::sleep(Duration::from_millis(5));
+        board.write_all(b"frame").expect("the board writes");
+        board
+    });
+    let mut got = Vec::new();
+    // 200 reads of at most 55 ms each: a bound, so a lost write fails.
+    for _ in 0..200 {
+        if got.len() >= 5 {
+            break;
+        }
+        match eager.read(&mut buf) {
+            Ok(n) => got.extend_from_slice(&buf[..n]),
+            Err(e) if e.kind() == ErrorKind::TimedOut => {}
+            Err(e) => panic!("the pty failed: {e}"),
+        }
+    }
+    assert_eq!(got, b"frame");
+    drop(writer.join());
+}

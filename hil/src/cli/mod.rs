@@ -18,6 +18,7 @@ use crate::backend::{self, Backend, DEFAULT_BAUD};
 use crate::error::{RigError, report_error};
 use crate::exit;
 use crate::link::board_emu;
+use crate::link::serial::{Eager, PTY_SPIN};
 use crate::lockstep::{self, Outputs, RunOptions, Watch};
 use crate::progress::{self, Progress};
 use crate::scenario::Scenario;
@@ -327,7 +328,7 @@ fn board_emu(out: &mut Stdout, port: Option<&Path>) -> Result<u8, RigError> {
             // The board waits for a host: the master reads EIO until the
             // other end is opened again.
             drop(host);
-            board_emu::run_on(board, true)?;
+            board_emu::run_on(Eager::new(Box::new(board), PTY_SPIN)?, true)?;
         }
     }
     Ok(exit::SUCCESS)

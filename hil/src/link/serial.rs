@@ -177,6 +177,75 @@ pub fn polled(
     Ok(port)
 }
 
+/// How long a reader on a pseudo-terminal polls without sleeping before it
+/// blocks: longer than the twin takes to answer a frame, so a lockstep run
+/// never sleeps between exchanges.
+pub const PTY_SPIN: Duration = Duration::from_millis(2);
+
+/// A port whose reads poll without sleeping for up to `spin` (yielding the
+/// core between polls) before they block for [`POLL_TIMEOUT`].
+///
+/// Why: bytes written to a pseudo-terminal reach the reader through a
+/// kernel work item, and a reader asleep in `poll` is woken a scheduler
+/// round trip later. On an idle machine that is about 100 µs each way,
+/// the whole budget of a round trip at 5,000 a second; a core that stays
+/// busy wakes at once. A UART is slower than any wakeup, so a real port
+/// does not spin.
+pub struct Eager {
+    port: Box<dyn serialport::SerialPort>,
+    spin: Duration,
+}
+
+impl Eager {
+    /// `port` read eagerly for `spin`, then with the short timeout a
+    /// [`ByteStream`] needs.
+    ///
+    /// # Errors
+    /// [`LinkError::PortLost`] if the port refuses a timeout.
+    pub fn new(port: Box<dyn serialport::SerialPort>, spin: Duration) -> Result<Self, LinkError> {
+        Ok(Self {
+            port: polled(port)?,
+            spin,
+        })
+    }
+
+    fn set_timeout(&mut self, timeout: Duration) -> std::io::Result<()> {
+        self.port
+            .set_timeout(timeout)
+            .map_err(std::io::Error::other)
+    }
+}
+
+impl Read for Eager {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let started = Instant::now();
+        self.set_timeout(Duration::ZERO)?;
+        let eager = loop {
+            match self.port.read(buf) {
+                Err(e) if e.kind() == ErrorKind::TimedOut && started.elapsed() < self.spin => {
+                    std::thread::yield_now();
+                }
+                other => break other,
+            }
+        };
+        self.set_timeout(POLL_TIMEOUT)?;
+        match eager {
+            Err(e) if e.kind() == ErrorKind::TimedOut => self.port.read(buf),
+            other => other,
+        }
+    }
+}
+
+impl Write for Eager {
+    fn write(&mut self, bytes: &[u8]) -> std::io::Result<usize> {
+        self.port.write(bytes)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.port.flush()
+    }
+}
+
 /// The firmware on a board at the end of a byte stream.
 pub struct SerialLink {
     stream: Box<dyn ByteStream>,
