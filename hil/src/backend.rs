@@ -231,8 +231,9 @@ pub fn open_link(
                 None => None,
             };
             let options = SerialOptions::fitted(Some(*baud), snapshot_every_ticks);
+            let spin = serial::spin_for(port);
             let mut link =
-                SerialLink::over(line(Box::new(serial::polled(opened)?), None), options)?;
+                SerialLink::over(line(Box::new(Eager::new(opened, spin)?), None), options)?;
             // A board on USB that re-enumerates comes back under its name
             // (without the scenario's [faults]: they were for the first).
             let (name, baud) = (port.clone(), *baud);
@@ -240,7 +241,7 @@ pub fn open_link(
                 let port = serialport::new(&name, baud)
                     .open()
                     .map_err(std::io::Error::other)?;
-                let port = serial::polled(port).map_err(std::io::Error::other)?;
+                let port = Eager::new(port, spin).map_err(std::io::Error::other)?;
                 Ok(Box::new(port) as Box<dyn ByteStream>)
             }));
             if let Some(table) = table {

@@ -522,3 +522,17 @@ fn an_eager_pty_reads_what_arrives_while_it_spins_and_times_out_on_silence() {
     assert_eq!(got, b"frame");
     drop(writer.join());
 }
+
+#[test]
+fn a_named_pty_spins_and_a_file_that_is_no_pty_does_not() {
+    use emergent_hil::link::serial::{PTY_SPIN, spin_for};
+    use serialport::SerialPort;
+
+    let Some((_host, board)) = pty_pair() else {
+        return;
+    };
+    let name = board.name().expect("a pty has a name");
+    assert_eq!(spin_for(&name), PTY_SPIN, "{name}");
+    assert_eq!(spin_for("/dev/null"), std::time::Duration::ZERO);
+    assert_eq!(spin_for("/no/such/port"), std::time::Duration::ZERO);
+}

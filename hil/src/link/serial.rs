@@ -182,6 +182,14 @@ pub fn polled(
 /// never sleeps between exchanges.
 pub const PTY_SPIN: Duration = Duration::from_millis(2);
 
+/// How long reads on the port named `port` spin ([`Eager`]): [`PTY_SPIN`]
+/// on a pseudo-terminal (a board emulator in another process), none on a
+/// UART, whose bytes take longer to arrive than any wakeup.
+pub fn spin_for(port: &str) -> Duration {
+    let pty = std::fs::canonicalize(port).is_ok_and(|path| path.starts_with("/dev/pts"));
+    if pty { PTY_SPIN } else { Duration::ZERO }
+}
+
 /// A port whose reads poll without sleeping for up to `spin` (yielding the
 /// core between polls) before they block for [`POLL_TIMEOUT`].
 ///
