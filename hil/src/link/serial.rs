@@ -191,7 +191,7 @@ pub fn spin_for(port: &str) -> Duration {
 }
 
 /// A port whose reads poll without sleeping for up to `spin` (yielding the
-/// core between polls) before they block for [`POLL_TIMEOUT`].
+/// core between polls) before they block for the port's 5 ms read timeout.
 ///
 /// Why: bytes written to a pseudo-terminal reach the reader through a
 /// kernel work item, and a reader asleep in `poll` is woken a scheduler
