@@ -705,7 +705,7 @@ impl<const S: usize, const A: usize, const C: usize> Organism<S, A, C> {
                 .credit(&mut life.memory, &d.traces, advantage, p.credit_rate);
         }
         if !ab.no_taxis && life.age > 0 {
-            // Keeping what paid (off unless `taxis_keep`): while fed the
+            // Keeping what paid (on unless `taxis_keep` is 0): while fed the
             // actor learns nothing new (a feeding's steady reward would
             // credit whatever the noise did on the charger), and what it
             // knew when the feeding began is kept.

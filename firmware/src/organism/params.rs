@@ -141,7 +141,7 @@ pub struct OrganismParams {
     /// Keeping what paid: how fast the taxis actor's kept weights follow
     /// its weights while the need in charge is relieved (per tick, at full
     /// relief). While fed, the actor's learning pauses in the same share.
-    /// 0 (the default): nothing kept, no pause, no return.
+    /// 0: nothing kept, no pause, no return.
     pub taxis_keep: Fx,
     /// Time constant, in ticks, of the taxis weights' return toward the
     /// kept ones while [`OrganismParams::taxis_keep`] is on: what never
@@ -230,7 +230,15 @@ impl OrganismParams {
         // homing from far after a life (held-out seeds 6–20, 60 trials:
         // +0.05 [−0.14, +0.24], sweeps/homing-more-seeds.toml).
         advantage_tau_ticks: Fx::ZERO,
-        taxis_keep: Fx::ZERO,
+        // On: an hour on the charger is a long run of reward that credited
+        // whatever the noise did there. Paused while fed, the organism docks
+        // itself more: +0.14 per alive-hour [+0.06, +0.22], 2.1 fewer
+        // rescues a day [0.2, 4.0] and a stall fraction of 0.191 against
+        // 0.201 (held-out seeds 6–25, 12 h, sweeps/emergence-more-seeds.toml;
+        // +0.28 [+0.10, +0.46] on seeds 21–25, first run after the choice).
+        taxis_keep: Fx::lit("0.002"),
+        // Off: with a return over twenty minutes a life homed no better
+        // (sweeps/homing-kept.toml).
         taxis_return_tau_ticks: Fx::ZERO,
     };
 }

@@ -24,7 +24,7 @@ impl Condition {
 
 /// The built-in conditions: name, what they change, and why the row is
 /// in the table.
-const TABLE: [(&str, &str, &str); 16] = [
+const TABLE: [(&str, &str, &str); 17] = [
     ("full", "", "the organism as built"),
     (
         "no-noise",
@@ -80,6 +80,11 @@ const TABLE: [(&str, &str, &str); 16] = [
         "no-taxis",
         "organism.ablations.no_taxis = true",
         "no learned taxis: the mirrored-pair actor neither steers nor learns",
+    ),
+    (
+        "taxis-learns-fed",
+        "organism.params.taxis_keep = 0.0",
+        "the taxis actor learns on the charger too: no pause while fed",
     ),
     (
         "lures-masked",
