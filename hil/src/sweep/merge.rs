@@ -760,14 +760,24 @@ fn cell(e: Option<&Estimate>) -> String {
     }
 }
 
-fn markdown(table: &Table) -> String {
-    let mut out = String::from("| condition | runs (failed) |");
-    for (_, heading) in FIGURES {
+/// A markdown table's heading and separator lines: the `lead` columns,
+/// then one per figure of `figures`.
+fn table_head(out: &mut String, lead: &[&str], figures: &[(&str, &str)]) {
+    out.push('|');
+    for heading in lead
+        .iter()
+        .chain(figures.iter().map(|(_, heading)| heading))
+    {
         let _ = write!(out, " {heading} |");
     }
-    out.push_str("\n|---|---|");
-    out.push_str(&"---|".repeat(FIGURES.len()));
+    out.push_str("\n|");
+    out.push_str(&"---|".repeat(lead.len() + figures.len()));
     out.push('\n');
+}
+
+fn markdown(table: &Table) -> String {
+    let mut out = String::new();
+    table_head(&mut out, &["condition", "runs (failed)"], &FIGURES);
     for g in &table.groups {
         let _ = write!(out, "| {} | {} ({}) |", label(g), g.runs, g.failures.len());
         for (key, _) in FIGURES {
@@ -800,13 +810,8 @@ fn paired_table(
     table: &Table,
     cell_of: impl Fn(&Paired, &str) -> String,
 ) {
-    let _ = write!(out, "\n{intro}\n\n| condition |");
-    for (_, heading) in PAIRED {
-        let _ = write!(out, " {heading} |");
-    }
-    out.push_str("\n|---|");
-    out.push_str(&"---|".repeat(PAIRED.len()));
-    out.push('\n');
+    let _ = write!(out, "\n{intro}\n\n");
+    table_head(out, &["condition"], &PAIRED);
     for p in &table.paired {
         let _ = write!(out, "| {} |", paired_label(p));
         for (key, _) in PAIRED {
