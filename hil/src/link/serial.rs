@@ -226,6 +226,9 @@ impl Eager {
 
 impl Read for Eager {
     fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        if self.spin.is_zero() {
+            return self.port.read(buf);
+        }
         let started = Instant::now();
         self.set_timeout(Duration::ZERO)?;
         let eager = loop {
