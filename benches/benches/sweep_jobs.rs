@@ -33,6 +33,7 @@ fn time(file: &SweepFile, out: PathBuf, jobs: usize) -> Duration {
             jobs,
             shard: Shard::ALL,
             progress: false,
+            build: env!("CARGO_PKG_VERSION").to_owned(),
         },
     )
     .expect("the sweep runs");

@@ -52,6 +52,7 @@ fn options(out: &Path, jobs: usize, shard: Shard) -> SweepOptions {
         jobs,
         shard,
         progress: false,
+        build: "this-build".to_owned(),
     }
 }
 
@@ -131,14 +132,43 @@ fn a_resumed_sweep_skips_finished_runs_and_an_invalid_run_is_a_failed_row() {
         (6, 0, 0)
     );
     assert_eq!(Row::read_all(&out).expect("rows"), rows_before);
+    // Every row names the build that ran it, and reusing its own rows is
+    // no news.
+    assert!(
+        rows_before
+            .iter()
+            .all(|r| r.build.as_deref() == Some("this-build"))
+    );
+    assert!(again.other_builds.is_empty(), "{again:?}");
 
     // A finished row brought over from another sweep file (another place
     // in its plan) is done, and takes this plan's place.
+    // Rows of another build, or of a build before rows named theirs, are
+    // reused and counted by build.
     let mut moved = rows_before[1].clone();
     moved.index += 100;
+    moved.build = Some("older".to_owned());
     moved.write(&out).expect("rewrite a row");
+    let mut unnamed = rows_before[2].clone();
+    unnamed.build = None;
+    unnamed.write(&out).expect("rewrite a row");
     let carried = sweep::sweep(&file, &options(&out, 2, shard)).expect("resume");
     assert_eq!((carried.skipped, carried.finished), (6, 0));
+    assert_eq!(
+        carried.other_builds,
+        [("older".to_owned(), 1), ("unrecorded".to_owned(), 1)]
+    );
+    let merged = sweep::merge::table(Row::read_all(&out).expect("rows"));
+    assert_eq!(
+        merged.builds,
+        [
+            ("older".to_owned(), 1),
+            ("this-build".to_owned(), 4),
+            ("unrecorded".to_owned(), 1)
+        ]
+    );
+    rows_before[1].write(&out).expect("restore a row");
+    rows_before[2].write(&out).expect("restore a row");
     assert_eq!(Row::read_all(&out).expect("rows"), rows_before);
 
     // A lost row is the one run done again.
@@ -179,6 +209,9 @@ fn a_resumed_sweep_skips_finished_runs_and_an_invalid_run_is_a_failed_row() {
     let broken: Vec<&str> = csv.lines().filter(|l| l.starts_with("broken")).collect();
     assert_eq!(broken.len(), 2, "{csv}");
     assert!(broken.iter().all(|l| l.contains(",1,1,")), "{csv}");
+    // The rows are the last sweep's, all of one build, and the table says so.
+    let md = std::fs::read_to_string(report.join("table.md")).expect("table.md");
+    assert!(md.ends_with("Rows by build: this-build (6).\n"), "{md}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -226,11 +259,12 @@ fn every_shipped_sweep_plans_and_each_of_its_runs_is_a_valid_scenario() {
 }
 
 /// A row as the sweep's table sees it: its outcome and, for a finished
-/// run, its summary without the wall-clock figures a rerun cannot repeat.
+/// run, its summary, without the wall-clock figures a rerun cannot repeat
+/// and the build (here the `rig` binary's, there the test's).
 fn deterministic(row: &Row) -> serde_json::Value {
     fn strip(v: &mut serde_json::Value) {
         if let serde_json::Value::Object(map) = v {
-            for wall in ["wall_s", "real_time_factor", "tick_ns"] {
+            for wall in ["wall_s", "real_time_factor", "tick_ns", "build"] {
                 map.remove(wall);
             }
             map.values_mut().for_each(strip);

@@ -12,7 +12,7 @@ mod stdout;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
-use clap::Parser;
+use clap::{CommandFactory, FromArgMatches};
 
 use crate::backend::{self, Backend, DEFAULT_BAUD};
 use crate::error::{RigError, report_error};
@@ -25,9 +25,25 @@ use crate::scenario::Scenario;
 use args::{Args, Command, DockEnvelopeArgs, LifeCommand};
 use stdout::Stdout;
 
+/// The build a library caller reports: the package version.
+const PACKAGE_BUILD: &str = env!("CARGO_PKG_VERSION");
+
 /// Runs the command line `argv` and returns the exit code.
 pub fn main_with(argv: impl IntoIterator<Item = std::ffi::OsString>) -> u8 {
-    let args = match Args::try_parse_from(argv) {
+    main_with_build(argv, PACKAGE_BUILD)
+}
+
+/// [`main_with`] for a binary that knows its `build` (its commit): what
+/// `--version` prints and sweep rows record.
+pub fn main_with_build(
+    argv: impl IntoIterator<Item = std::ffi::OsString>,
+    build: &'static str,
+) -> u8 {
+    let parsed = Args::command()
+        .version(build)
+        .try_get_matches_from(argv)
+        .and_then(|m| Args::from_arg_matches(&m));
+    let args = match parsed {
         Ok(a) => a,
         Err(e) => {
             let _ = e.print();
@@ -38,7 +54,7 @@ pub fn main_with(argv: impl IntoIterator<Item = std::ffi::OsString>) -> u8 {
             };
         }
     };
-    match dispatch(args.command, &mut Stdout::new()) {
+    match dispatch(args.command, build, &mut Stdout::new()) {
         Ok(code) => code,
         Err(e) => {
             report_error(&e, e.hint().as_deref());
@@ -59,7 +75,7 @@ fn jobs_or_cores(jobs: Option<usize>) -> usize {
         .max(1)
 }
 
-fn dispatch(command: Command, out: &mut Stdout) -> Result<u8, RigError> {
+fn dispatch(command: Command, build: &str, out: &mut Stdout) -> Result<u8, RigError> {
     match command {
         Command::Run {
             scenario,
@@ -120,7 +136,17 @@ fn dispatch(command: Command, out: &mut Stdout) -> Result<u8, RigError> {
             jobs,
             shard,
             quiet,
-        } => run_sweep(out, &sweep, out_dir, jobs, &shard, progress_wanted(quiet)),
+        } => run_sweep(
+            out,
+            &sweep,
+            crate::sweep::SweepOptions {
+                out_dir,
+                jobs: jobs_or_cores(jobs),
+                shard: crate::sweep::Shard::parse(&shard).map_err(RigError::Shard)?,
+                progress: progress_wanted(quiet),
+                build: build.to_string(),
+            },
+        ),
         Command::Merge { dirs, out: out_dir } => {
             let outcome = crate::sweep::merge(&dirs, &out_dir)?;
             let table = std::fs::read_to_string(out_dir.join("table.md")).unwrap_or_default();
@@ -137,27 +163,17 @@ fn dispatch(command: Command, out: &mut Stdout) -> Result<u8, RigError> {
 fn run_sweep(
     out: &mut Stdout,
     path: &Path,
-    out_dir: PathBuf,
-    jobs: Option<usize>,
-    shard: &str,
-    progress: bool,
+    options: crate::sweep::SweepOptions,
 ) -> Result<u8, RigError> {
-    let shard = crate::sweep::Shard::parse(shard).map_err(RigError::Shard)?;
     let sweep = crate::sweep::SweepFile::load(path)?;
-    let outcome = crate::sweep::sweep(
-        &sweep,
-        &crate::sweep::SweepOptions {
-            out_dir: out_dir.clone(),
-            jobs: jobs_or_cores(jobs),
-            shard,
-            progress,
-        },
-    )?;
+    let outcome = crate::sweep::sweep(&sweep, &options)?;
+    let out_dir = options.out_dir;
     out.line(format_args!(
-        "sweep {}: {} runs in this shard: {} skipped (done before), {} redone (stale), {} finished, {} failed",
+        "sweep {}: {} runs in this shard: {} skipped (done before){}, {} redone (stale), {} finished, {} failed",
         sweep.name,
         outcome.planned,
         outcome.skipped,
+        crate::sweep::other_builds_note(&outcome.other_builds),
         outcome.stale,
         outcome.finished,
         outcome.failed.len()

@@ -5,6 +5,7 @@
 //! its own scenario (its seed included), so which worker, in which order,
 //! with how many others, never shows in its row.
 
+use std::collections::BTreeMap;
 use std::panic::AssertUnwindSafe;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -40,6 +41,8 @@ pub struct SweepOptions {
     pub shard: Shard,
     /// Show a progress bar on the terminal.
     pub progress: bool,
+    /// The build doing the runs, recorded in each row it writes.
+    pub build: String,
 }
 
 /// What a sweep did.
@@ -49,12 +52,27 @@ pub struct SweepOutcome {
     pub planned: usize,
     /// Runs skipped because their row was already there.
     pub skipped: usize,
+    /// Of those, the rows another build wrote: each build and its count
+    /// ([`Row::build_name`]), in name order.
+    pub other_builds: Vec<(String, usize)>,
     /// Runs done again because their row was of another scenario.
     pub stale: usize,
     /// Runs done now that finished.
     pub finished: usize,
     /// Runs done now that failed, with their ids.
     pub failed: Vec<String>,
+}
+
+/// The rows another build wrote, as a clause after "N already done": a
+/// reused row is the same scenario, but its build may not have been the
+/// same organism, so the sweep says whose rows it trusts.
+pub fn other_builds_note(builds: &[(String, usize)]) -> String {
+    let list: Vec<String> = builds.iter().map(|(b, n)| format!("{n} by {b}")).collect();
+    if list.is_empty() {
+        String::new()
+    } else {
+        format!(" ({})", list.join(", "))
+    }
 }
 
 /// A run to do, its scenario checked or the reason it cannot run.
@@ -82,6 +100,7 @@ pub fn sweep(sweep: &SweepFile, options: &SweepOptions) -> Result<SweepOutcome, 
         .filter(|r| options.shard.takes(r.index))
         .collect();
     let (mut skipped, mut stale) = (0, 0);
+    let mut by_build: BTreeMap<String, usize> = BTreeMap::new();
     let mut jobs = Vec::new();
     for run in &mine {
         // A damaged row counts as missing, and a row of another scenario
@@ -95,6 +114,9 @@ pub fn sweep(sweep: &SweepFile, options: &SweepOptions) -> Result<SweepOutcome, 
                     row.write(&options.out_dir)?;
                 }
                 skipped += 1;
+                if row.build.as_deref() != Some(options.build.as_str()) {
+                    *by_build.entry(row.build_name().to_string()).or_default() += 1;
+                }
                 continue;
             }
             Ok(_) => stale += 1,
@@ -104,6 +126,7 @@ pub fn sweep(sweep: &SweepFile, options: &SweepOptions) -> Result<SweepOutcome, 
         let scenario = Scenario::parse(&run.scenario_toml, &origin).map_err(|e| chain(&e));
         jobs.push(Job { run, scenario });
     }
+    let other_builds: Vec<(String, usize)> = by_build.into_iter().collect();
     let total_ticks: u64 = jobs
         .iter()
         .filter_map(|j| j.scenario.as_ref().ok())
@@ -113,11 +136,12 @@ pub fn sweep(sweep: &SweepFile, options: &SweepOptions) -> Result<SweepOutcome, 
     say(
         &bar,
         format!(
-            "sweep {}: {} runs in shard {}/{}, {skipped} already done, {} to do ({stale} stale: their scenario changed) on {} jobs",
+            "sweep {}: {} runs in shard {}/{}, {skipped} already done{}, {} to do ({stale} stale: their scenario changed) on {} jobs",
             sweep.name,
             mine.len(),
             options.shard.index,
             options.shard.count,
+            other_builds_note(&other_builds),
             jobs.len(),
             options.jobs.max(1)
         ),
@@ -148,7 +172,8 @@ pub fn sweep(sweep: &SweepFile, options: &SweepOptions) -> Result<SweepOutcome, 
                     } else {
                         finished.fetch_add(1, Ordering::Relaxed);
                     }
-                    if let Err(e) = Row::new(job.run, outcome).write(&options.out_dir)
+                    if let Err(e) =
+                        Row::new(job.run, &options.build, outcome).write(&options.out_dir)
                         && let Ok(mut slot) = write_error.lock()
                     {
                         slot.get_or_insert(e);
@@ -172,6 +197,7 @@ pub fn sweep(sweep: &SweepFile, options: &SweepOptions) -> Result<SweepOutcome, 
     Ok(SweepOutcome {
         planned: mine.len(),
         skipped,
+        other_builds,
         stale,
         finished: finished.into_inner(),
         failed,

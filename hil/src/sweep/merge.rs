@@ -297,6 +297,11 @@ pub struct Table {
     /// Every other condition against `full`, seed by seed.
     #[serde(default)]
     pub paired: Vec<Paired>,
+    /// The builds that ran the rows ([`Row::build_name`]) and how many
+    /// each, in name order: rows of more than one build are comparable
+    /// only where those builds are the same organism.
+    #[serde(default)]
+    pub builds: Vec<(String, usize)>,
 }
 
 /// The per-seed learning figures of `rows`: seed → (figure → value, if
@@ -631,6 +636,10 @@ pub fn table(mut rows: Vec<Row>) -> Table {
     let before = rows.len();
     rows.dedup_by(|b, a| a.id == b.id);
     let duplicates = before - rows.len();
+    let mut builds: BTreeMap<String, usize> = BTreeMap::new();
+    for r in &rows {
+        *builds.entry(r.build_name().to_owned()).or_default() += 1;
+    }
     let mut order: Vec<GroupKey> = Vec::new();
     let mut members: BTreeMap<GroupKey, Vec<&Row>> = BTreeMap::new();
     for r in &rows {
@@ -645,6 +654,7 @@ pub fn table(mut rows: Vec<Row>) -> Table {
         duplicates,
         groups: order.iter().map(|k| group(&members[k])).collect(),
         paired: paired(&order, &members),
+        builds: builds.into_iter().collect(),
     }
 }
 
@@ -799,7 +809,18 @@ fn markdown(table: &Table) -> String {
             |p, key| power_cell(p.power.get(key)),
         );
     }
+    let _ = writeln!(out, "\nRows by build: {}.", builds_list(table));
     out
+}
+
+/// "`74dce87` (80), `unrecorded` (40)": the table's rows by build.
+fn builds_list(table: &Table) -> String {
+    let list: Vec<String> = table
+        .builds
+        .iter()
+        .map(|(b, n)| format!("{b} ({n})"))
+        .collect();
+    list.join(", ")
 }
 
 /// One markdown table of the paired comparisons under `intro`, a cell per
@@ -942,8 +963,10 @@ fn html(table: &Table, charts: &[(&str, Result<String, String>)]) -> String {
     out.push_str("</head>\n<body>\n<h1>Sweep table</h1>\n");
     let _ = writeln!(
         out,
-        "<p class=\"note\">{} rows, {} duplicates ignored. Each cell: mean [95 % confidence interval] over seeds; survival uses the Wilson interval. Conditions marked NOT the organism are observer-side comparators.</p>",
-        table.rows, table.duplicates
+        "<p class=\"note\">{} rows, {} duplicates ignored; by build: {}. Each cell: mean [95 % confidence interval] over seeds; survival uses the Wilson interval. Conditions marked NOT the organism are observer-side comparators.</p>",
+        table.rows,
+        table.duplicates,
+        escape(&builds_list(table))
     );
     out.push_str("<table>\n<tr><th>condition</th><th>runs (failed)</th>");
     for (_, heading) in FIGURES {
@@ -1038,6 +1061,7 @@ mod tests {
             axes: Vec::new(),
             seed,
             scenario: String::new(),
+            build: Some("test".to_owned()),
             outcome: Outcome::Finished {
                 summary: Box::new(summary),
                 probe: None,

@@ -26,7 +26,7 @@ pub mod row;
 
 use std::path::PathBuf;
 
-pub use execute::{SweepOptions, SweepOutcome, sweep};
+pub use execute::{SweepOptions, SweepOutcome, other_builds_note, sweep};
 pub use file::SweepFile;
 pub use merge::{MergeOutcome, merge};
 pub use plan::{PlannedRun, Shard};

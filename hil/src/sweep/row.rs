@@ -28,6 +28,10 @@ pub struct Row {
     /// The scenario it ran, as TOML: what makes the row repeatable, and
     /// what a resumed sweep compares to tell a finished run from a stale one.
     pub scenario: String,
+    /// The build that ran it (`rig --version`), `None` in rows written
+    /// before rows recorded it. A scenario alone does not pin a run: the
+    /// same file on another build can be another organism.
+    pub build: Option<String>,
     /// What happened.
     pub outcome: Outcome,
 }
@@ -56,7 +60,6 @@ pub enum Outcome {
     },
 }
 
-/// Whether a row's run finished.
 /// One individual's homing trials, in start order: for each, the time it
 /// took to dock itself (simulated seconds from the trial's start), or
 /// `None` if it did not within the trial.
@@ -102,6 +105,8 @@ struct RowFile {
     seed: u64,
     #[serde(default)]
     scenario: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    build: Option<String>,
     status: Status,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     error: Option<String>,
@@ -140,6 +145,7 @@ impl From<Row> for RowFile {
             axes: r.axes,
             seed: r.seed,
             scenario: r.scenario,
+            build: r.build,
             status,
             error,
             summary,
@@ -172,14 +178,15 @@ impl TryFrom<RowFile> for Row {
             axes: f.axes,
             seed: f.seed,
             scenario: f.scenario,
+            build: f.build,
             outcome,
         })
     }
 }
 
 impl Row {
-    /// A row for `run`.
-    pub fn new(run: &PlannedRun, outcome: Outcome) -> Row {
+    /// A row for `run`, done by `build`.
+    pub fn new(run: &PlannedRun, build: &str, outcome: Outcome) -> Row {
         Row {
             index: run.index,
             id: run.id.clone(),
@@ -187,8 +194,14 @@ impl Row {
             axes: run.axes.clone(),
             seed: run.seed,
             scenario: run.scenario_toml.clone(),
+            build: Some(build.to_string()),
             outcome,
         }
+    }
+
+    /// The build that ran it, or `unrecorded`.
+    pub fn build_name(&self) -> &str {
+        self.build.as_deref().unwrap_or("unrecorded")
     }
 
     /// The summary, if the run finished.
