@@ -5,7 +5,6 @@
 //! its own scenario (its seed included), so which worker, in which order,
 //! with how many others, never shows in its row.
 
-use std::collections::BTreeMap;
 use std::panic::AssertUnwindSafe;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -52,8 +51,7 @@ pub struct SweepOutcome {
     pub planned: usize,
     /// Runs skipped because their row was already there.
     pub skipped: usize,
-    /// Of those, the rows another build wrote: each build and its count
-    /// ([`Row::build_name`]), in name order.
+    /// Of those, the rows another build wrote ([`Row::count_by_build`]).
     pub other_builds: Vec<(String, usize)>,
     /// Runs done again because their row was of another scenario.
     pub stale: usize,
@@ -100,7 +98,7 @@ pub fn sweep(sweep: &SweepFile, options: &SweepOptions) -> Result<SweepOutcome, 
         .filter(|r| options.shard.takes(r.index))
         .collect();
     let (mut skipped, mut stale) = (0, 0);
-    let mut by_build: BTreeMap<String, usize> = BTreeMap::new();
+    let mut of_other_builds = Vec::new();
     let mut jobs = Vec::new();
     for run in &mine {
         // A damaged row counts as missing, and a row of another scenario
@@ -115,7 +113,7 @@ pub fn sweep(sweep: &SweepFile, options: &SweepOptions) -> Result<SweepOutcome, 
                 }
                 skipped += 1;
                 if row.build.as_deref() != Some(options.build.as_str()) {
-                    *by_build.entry(row.build_name().to_string()).or_default() += 1;
+                    of_other_builds.push(row);
                 }
                 continue;
             }
@@ -126,7 +124,7 @@ pub fn sweep(sweep: &SweepFile, options: &SweepOptions) -> Result<SweepOutcome, 
         let scenario = Scenario::parse(&run.scenario_toml, &origin).map_err(|e| chain(&e));
         jobs.push(Job { run, scenario });
     }
-    let other_builds: Vec<(String, usize)> = by_build.into_iter().collect();
+    let other_builds = Row::count_by_build(&of_other_builds);
     let total_ticks: u64 = jobs
         .iter()
         .filter_map(|j| j.scenario.as_ref().ok())

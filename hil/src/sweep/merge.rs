@@ -297,9 +297,9 @@ pub struct Table {
     /// Every other condition against `full`, seed by seed.
     #[serde(default)]
     pub paired: Vec<Paired>,
-    /// The builds that ran the rows ([`Row::build_name`]) and how many
-    /// each, in name order: rows of more than one build are comparable
-    /// only where those builds are the same organism.
+    /// The builds that ran the rows ([`Row::count_by_build`]): rows of more
+    /// than one build are comparable only where those builds are the same
+    /// organism.
     #[serde(default)]
     pub builds: Vec<(String, usize)>,
 }
@@ -636,10 +636,7 @@ pub fn table(mut rows: Vec<Row>) -> Table {
     let before = rows.len();
     rows.dedup_by(|b, a| a.id == b.id);
     let duplicates = before - rows.len();
-    let mut builds: BTreeMap<String, usize> = BTreeMap::new();
-    for r in &rows {
-        *builds.entry(r.build_name().to_owned()).or_default() += 1;
-    }
+    let builds = Row::count_by_build(&rows);
     let mut order: Vec<GroupKey> = Vec::new();
     let mut members: BTreeMap<GroupKey, Vec<&Row>> = BTreeMap::new();
     for r in &rows {
@@ -654,7 +651,7 @@ pub fn table(mut rows: Vec<Row>) -> Table {
         duplicates,
         groups: order.iter().map(|k| group(&members[k])).collect(),
         paired: paired(&order, &members),
-        builds: builds.into_iter().collect(),
+        builds,
     }
 }
 
@@ -813,7 +810,7 @@ fn markdown(table: &Table) -> String {
     out
 }
 
-/// "`74dce87` (80), `unrecorded` (40)": the table's rows by build.
+/// "74dce87 (80), unrecorded (40)": the table's rows by build.
 fn builds_list(table: &Table) -> String {
     let list: Vec<String> = table
         .builds

@@ -204,6 +204,16 @@ impl Row {
         self.build.as_deref().unwrap_or("unrecorded")
     }
 
+    /// How many of `rows` each build ran ([`Row::build_name`]), in name
+    /// order.
+    pub fn count_by_build<'a>(rows: impl IntoIterator<Item = &'a Row>) -> Vec<(String, usize)> {
+        let mut counts: std::collections::BTreeMap<&str, usize> = Default::default();
+        for r in rows {
+            *counts.entry(r.build_name()).or_default() += 1;
+        }
+        counts.into_iter().map(|(b, n)| (b.to_owned(), n)).collect()
+    }
+
     /// The summary, if the run finished.
     pub fn summary(&self) -> Option<&Summary> {
         match &self.outcome {
