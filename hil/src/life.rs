@@ -95,24 +95,45 @@ impl StartingLife {
         config: &OrganismConfig<SENSORS, ACTUATORS>,
         change: impl FnOnce(&mut NativeOrganism),
     ) -> Result<Self, RigError> {
-        let failed = |source| RigError::Life {
-            path: self.path.clone(),
-            source,
-        };
-        let mut organism = Box::new(NativeOrganism::new());
-        organism
-            .configure(config)
-            .map_err(|e| failed(LinkError::Configuration(format!("{e:?}"))))?;
-        let header = life_state::read_header(&mut &self.blob[..])
-            .map_err(|e| failed(LinkError::LifeState(e)))?;
-        life_state::restore(&mut *organism, &mut &self.blob[..])
-            .map_err(|e| failed(LinkError::LifeState(e)))?;
-        change(&mut organism);
         Ok(Self {
             path: self.path.clone(),
-            blob: encode_life(&organism, header.sequence).map_err(failed)?,
+            blob: reencode(&self.blob, config, change).map_err(|source| RigError::Life {
+                path: self.path.clone(),
+                source,
+            })?,
         })
     }
+}
+
+/// `blob` restored into `config`'s body with what it learned in the
+/// stores `what` names forgotten, encoded again: a life that goes on in
+/// the same body but knows less.
+///
+/// # Errors
+/// A [`LinkError`] if the blob does not restore into `config`.
+pub fn forgetting(
+    blob: &[u8],
+    what: Learned,
+    config: &OrganismConfig<SENSORS, ACTUATORS>,
+) -> Result<Vec<u8>, LinkError> {
+    reencode(blob, config, |organism| organism.forget(what))
+}
+
+/// `blob` restored into `config`'s body, changed by `change`, and encoded
+/// again under the same sequence number.
+fn reencode(
+    blob: &[u8],
+    config: &OrganismConfig<SENSORS, ACTUATORS>,
+    change: impl FnOnce(&mut NativeOrganism),
+) -> Result<Vec<u8>, LinkError> {
+    let mut organism = Box::new(NativeOrganism::new());
+    organism
+        .configure(config)
+        .map_err(|e| LinkError::Configuration(format!("{e:?}")))?;
+    let header = life_state::read_header(&mut &blob[..]).map_err(LinkError::LifeState)?;
+    life_state::restore(&mut *organism, &mut &blob[..]).map_err(LinkError::LifeState)?;
+    change(&mut organism);
+    encode_life(&organism, header.sequence)
 }
 
 /// What a life-state file holds, as `rig life inspect` shows it.

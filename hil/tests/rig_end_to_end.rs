@@ -283,21 +283,80 @@ fn a_recording_left_by_a_killed_run_replays_up_to_its_last_complete_chunk() {
     assert_eq!(rig(&["replay", &path.display().to_string()]), exit::SUCCESS);
 }
 
+/// The age and the contingencies held of the life saved at `path`.
+fn age_and_memory(path: &Path) -> (u32, usize) {
+    let blob = std::fs::read(path).expect("life saved");
+    let mut o = Box::new(emergent_hil::link::native::NativeOrganism::new());
+    let cfg =
+        emergent_firmware::board::reference_couplings::reference_config(0).expect("reference");
+    o.configure(&cfg).expect("configure");
+    emergent_firmware::life_state::restore(&mut *o, &mut &blob[..]).expect("restores");
+    (o.age(), o.life().memory.occupied())
+}
+
+#[test]
+fn a_boot_after_a_brownout_keeps_the_life_forgets_it_or_forgets_only_what_it_learned() {
+    // Flat at 8 s, a fresh battery 1 s later, snapshots every second: the
+    // board goes dark once, boots, and lives a second more.
+    let text = std::fs::read_to_string(scenario("dock-approach.toml")).expect("scenario reads");
+    let text = text[..text.find("[[expectations]]").expect("expectations")]
+        .replace("snapshot_every_s = 30", "snapshot_every_s = 1")
+        .replace(
+            "[rescue]\nkind = \"none\"",
+            "[rescue]\nkind = \"battery_swap\"\nafter_s = 1",
+        )
+        + "\n[[perturbations]]\nat_s = 8\naction = \"set_soc\"\nsoc = 0.0\n";
+    let lived = |name: &str, ablation: &str| {
+        let dir = out_dir(name);
+        let file = dir.join("scenario.toml");
+        std::fs::create_dir_all(&dir).expect("out dir");
+        std::fs::write(&file, format!("{text}\n[organism.ablations]\n{ablation}\n"))
+            .expect("scenario written");
+        let life = dir.join("life.bin");
+        let _ = std::fs::remove_file(&life);
+        let run = dir.join("run");
+        let [f, o, l] = [&file, &run, &life].map(|p| p.display().to_string());
+        let args = [
+            "run",
+            &f,
+            "--out",
+            &o,
+            "--duration-s",
+            "10",
+            "--life",
+            &l,
+            "--quiet",
+        ];
+        assert_eq!(rig(&args), exit::SUCCESS, "{name}");
+        assert_eq!(summary(&run)["brownouts"], 1, "{name}");
+        age_and_memory(&life)
+    };
+    let (kept_age, kept_memory) = lived("brownout-remembers", "");
+    let (newborn_age, _) = lived("brownout-forgets-all", "forget_at_brownout = true");
+    let (body_age, learned_since) = lived(
+        "brownout-forgets-learned",
+        "forget_learned_at_brownout = true",
+    );
+    assert!(
+        newborn_age < kept_age,
+        "a newborn is younger: {newborn_age} against {kept_age}"
+    );
+    assert_eq!(
+        body_age, kept_age,
+        "forgetting what it learned keeps the body's age"
+    );
+    assert!(
+        learned_since < kept_memory,
+        "only what it learned since the boot: {learned_since} against {kept_memory}"
+    );
+}
+
 #[test]
 fn a_life_carries_across_two_runs_and_the_second_starts_where_the_first_ended() {
     use emergent_firmware::life_state;
     let life = std::env::temp_dir().join(format!("emergent-rig-{}-life.bin", std::process::id()));
     let _ = std::fs::remove_file(&life);
     let l = life.display().to_string();
-    let age = |p: &Path| {
-        let blob = std::fs::read(p).expect("life saved");
-        let mut o = Box::new(emergent_hil::link::native::NativeOrganism::new());
-        let cfg =
-            emergent_firmware::board::reference_couplings::reference_config(0).expect("reference");
-        o.configure(&cfg).expect("configure");
-        life_state::restore(&mut *o, &mut &blob[..]).expect("restores");
-        (o.age(), o.life().memory.occupied())
-    };
     let (a, b) = (out_dir("life-a"), out_dir("life-b"));
     let (ad, bd) = (a.display().to_string(), b.display().to_string());
     assert_eq!(
@@ -307,14 +366,14 @@ fn a_life_carries_across_two_runs_and_the_second_starts_where_the_first_ended() 
             "--out",
             &ad,
             "--duration-s",
-            "5",
+            "10",
             "--life",
             &l,
             "--quiet"
         ]),
         exit::SUCCESS
     );
-    let (first_age, first_memory) = age(&life);
+    let (first_age, first_memory) = age_and_memory(&life);
     assert_eq!(first_age, 100);
     assert!(first_memory > 0);
     assert_eq!(
@@ -324,14 +383,14 @@ fn a_life_carries_across_two_runs_and_the_second_starts_where_the_first_ended() 
             "--out",
             &bd,
             "--duration-s",
-            "5",
+            "10",
             "--life",
             &l,
             "--quiet"
         ]),
         exit::SUCCESS
     );
-    let (second_age, second_memory) = age(&life);
+    let (second_age, second_memory) = age_and_memory(&life);
     assert_eq!(second_age, 200, "the second life went on from the first");
     assert!(second_memory >= first_memory.min(1));
     assert_eq!(rig(&["life", "inspect", &l]), exit::SUCCESS);

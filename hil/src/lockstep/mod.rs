@@ -20,7 +20,7 @@
 //! (telemetry, summary, report, expectations) and the population's, and
 //! write the outputs. Beside this
 //! file: `perturbations.rs` (the schedule and what each one does),
-//! `power.rs` (powered, dark since when, the newborn life) and `run.rs`
+//! `power.rs` (powered, dark since when, what a boot keeps) and `run.rs`
 //! (the driver and its observers).
 //!
 //! What it must not do: read a wall clock inside a tick (wall time is only
@@ -48,12 +48,12 @@ use crate::body_adapter::{ACTUATORS, BodyAdapter, SENSORS};
 use crate::error::RigError;
 use crate::life::StartingLife;
 use crate::link::serial::SerialStats;
-use crate::link::{Boot, Introspection, Link, LinkError};
+use crate::link::{Introspection, Link, LinkError};
 use crate::scenario::perturbation::Schedule;
-use crate::scenario::{Perturbation, RescuePolicy, Scenario, scenario_stream_seed};
+use crate::scenario::{AfterBrownout, Perturbation, RescuePolicy, Scenario, scenario_stream_seed};
 use crate::signals::{Event, EventKind, MemoryFigures, StationState, TickRecord, Truth};
 use perturbations::{apply, describe};
-use power::Power;
+use power::{Power, Rebirth};
 pub use run::{
     Outputs, PopulationOutcome, RunOptions, RunOutcome, Watch, check, run, run_population,
 };
@@ -164,10 +164,10 @@ impl<'a> Lockstep<'a> {
             let config = scenario.robot_config::<SENSORS, ACTUATORS>(k, id)?;
             let adapter = BodyAdapter::new(world.channels(), &config.schema, &wiring)?;
             let boot = link.configure(&config)?;
-            let newborn = if scenario.organism.forget_at_brownout {
-                Some(link.life_state()?)
-            } else {
-                None
+            let rebirth = match scenario.organism.after_brownout {
+                AfterBrownout::Remembers => Rebirth::Resumes,
+                AfterBrownout::ForgetsAll => Rebirth::Newborn(link.life_state()?),
+                AfterBrownout::ForgetsLearned => Rebirth::Forgetting(Box::new(config.clone())),
             };
             if let Some(life) = life {
                 link.restore_life(&life.blob)
@@ -179,7 +179,7 @@ impl<'a> Lockstep<'a> {
             let mut member = Member {
                 link,
                 adapter,
-                power: Power::new(newborn),
+                power: Power::new(rebirth),
                 edges: Edges::default(),
                 events: Vec::new(),
                 record: None,
@@ -381,13 +381,7 @@ impl<'a> Lockstep<'a> {
             m.power.brownout(sim_s);
             m.event(tick, EventKind::Brownout);
         } else if !m.power.powered && rail_on {
-            let booted = m.link.power_on().and_then(|boot| match &m.power.newborn {
-                Some(blob) => m.link.restore_life(blob).map(|()| Boot {
-                    restored: false,
-                    ..boot
-                }),
-                None => Ok(boot),
-            });
+            let booted = m.power.power_on(&mut *m.link);
             m.board_logs(tick);
             let boot = booted.map_err(|e| self.link_failure(e))?;
             let m = &mut self.robots[k];

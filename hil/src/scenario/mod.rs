@@ -76,7 +76,7 @@ use run::RawRun;
 
 pub use body::BodySpec;
 pub use error::{InvalidValue, Location, ScenarioError};
-pub use organism::OrganismSpec;
+pub use organism::{AfterBrownout, OrganismSpec};
 pub use perturbation::{Perturbation, PerturbationAction};
 pub use rescue::RescuePolicy;
 pub use run::RunSpec;

@@ -32,10 +32,24 @@ pub struct OrganismSpec {
     pub params: OrganismParams,
     /// Mechanisms switched off; channel masks index the resolved body.
     pub ablations: Ablations,
-    /// No persistence across brownouts: each boot after a power cut starts
-    /// a newborn life, as if the snapshot were lost with RAM. A rig-side
-    /// switch: the firmware's flash is what it drops.
-    pub forget_at_brownout: bool,
+    /// What a boot after a power cut keeps of the life before it. A
+    /// rig-side switch: the firmware's flash is what it drops.
+    pub after_brownout: AfterBrownout,
+}
+
+/// What a boot after a brownout keeps of the life before it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum AfterBrownout {
+    /// Everything: the board resumes from its flash snapshot.
+    #[default]
+    Remembers,
+    /// Nothing: a newborn life, as if the snapshot were lost with RAM
+    /// (`forget_at_brownout`).
+    ForgetsAll,
+    /// The body (age, physiology, the fuel gauge's reading) but not what
+    /// it learned (`forget_learned_at_brownout`): the control that tells a
+    /// memory's worth from a body that must settle again.
+    ForgetsLearned,
 }
 
 impl Default for OrganismSpec {
@@ -43,7 +57,7 @@ impl Default for OrganismSpec {
         Self {
             params: OrganismParams::DEFAULT,
             ablations: Ablations::default(),
-            forget_at_brownout: false,
+            after_brownout: AfterBrownout::Remembers,
         }
     }
 }
@@ -81,6 +95,8 @@ struct RawAblations {
     no_taxis: bool,
     #[serde(default)]
     forget_at_brownout: bool,
+    #[serde(default)]
+    forget_learned_at_brownout: bool,
     #[serde(default)]
     masked_channels: Vec<String>,
     #[serde(default)]
@@ -296,7 +312,21 @@ impl RawOrganism {
                 no_critic: a.no_critic,
                 no_taxis: a.no_taxis,
             },
-            forget_at_brownout: a.forget_at_brownout,
+            after_brownout: match (a.forget_at_brownout, a.forget_learned_at_brownout) {
+                (false, false) => AfterBrownout::Remembers,
+                (true, false) => AfterBrownout::ForgetsAll,
+                (false, true) => AfterBrownout::ForgetsLearned,
+                (true, true) => {
+                    let path = [
+                        Seg::Key("organism"),
+                        Seg::Key("ablations"),
+                        Seg::Key("forget_learned_at_brownout"),
+                    ];
+                    return Err(doc
+                        .error(&path, "forget_at_brownout already forgets everything")
+                        .with_hint("set one of the two"));
+                }
+            },
         })
     }
 }

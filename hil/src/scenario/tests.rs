@@ -390,6 +390,34 @@ fn unknown_and_repeated_channels_list_the_valid_names() {
 }
 
 #[test]
+fn what_a_boot_after_a_brownout_keeps_is_one_choice() {
+    use crate::scenario::AfterBrownout;
+    let keeps = |ablations: &str| {
+        parse(&with(&format!("[organism.ablations]\n{ablations}")))
+            .organism
+            .after_brownout
+    };
+    assert_eq!(keeps(""), AfterBrownout::Remembers);
+    assert_eq!(
+        keeps("forget_at_brownout = true\n"),
+        AfterBrownout::ForgetsAll
+    );
+    assert_eq!(
+        keeps("forget_learned_at_brownout = true\n"),
+        AfterBrownout::ForgetsLearned
+    );
+    let e = error(&with(
+        "[organism.ablations]\nforget_at_brownout = true\nforget_learned_at_brownout = true\n",
+    ));
+    assert!(
+        e.to_string().contains(
+            "organism.ablations.forget_learned_at_brownout: forget_at_brownout already forgets everything"
+        ),
+        "{e}"
+    );
+}
+
+#[test]
 fn ablation_channel_lists_become_masks_over_the_resolved_body_order() {
     let s = parse(&with(
         "[body]\nsensors = [\"light_r\", \"battery_mv\", \"mic_level\"]\n\

@@ -24,7 +24,7 @@ impl Condition {
 
 /// The built-in conditions: name, what they change, and why the row is
 /// in the table.
-const TABLE: [(&str, &str, &str); 17] = [
+const TABLE: [(&str, &str, &str); 18] = [
     ("full", "", "the organism as built"),
     (
         "no-noise",
@@ -95,6 +95,11 @@ const TABLE: [(&str, &str, &str); 17] = [
         "forget-at-brownout",
         "organism.ablations.forget_at_brownout = true",
         "no persistence across brownouts: the snapshot is lost with RAM",
+    ),
+    (
+        "forget-learned-at-brownout",
+        "organism.ablations.forget_learned_at_brownout = true",
+        "what it learned is lost at each brownout; the body (age, gauge) is kept",
     ),
     (
         "axis-docker",
