@@ -306,10 +306,12 @@ fn a_boot_after_a_brownout_keeps_the_life_forgets_it_or_forgets_only_what_it_lea
             "[rescue]\nkind = \"battery_swap\"\nafter_s = 1",
         )
         + "\n[[perturbations]]\nat_s = 8\naction = \"set_soc\"\nsoc = 0.0\n";
-    let lived = |name: &str, ablation: &str| {
+    // The life saved at the end of a run with `ablation`, by `controller`.
+    let lived_by = |name: &str, controller: &str, ablation: &str| {
         let dir = out_dir(name);
         let file = dir.join("scenario.toml");
         std::fs::create_dir_all(&dir).expect("out dir");
+        let text = text.replace("tick_hz = 20", &format!("tick_hz = 20\n{controller}"));
         std::fs::write(&file, format!("{text}\n[organism.ablations]\n{ablation}\n"))
             .expect("scenario written");
         let life = dir.join("life.bin");
@@ -329,8 +331,9 @@ fn a_boot_after_a_brownout_keeps_the_life_forgets_it_or_forgets_only_what_it_lea
         ];
         assert_eq!(rig(&args), exit::SUCCESS, "{name}");
         assert_eq!(summary(&run)["brownouts"], 1, "{name}");
-        age_and_memory(&life)
+        life
     };
+    let lived = |name: &str, ablation: &str| age_and_memory(&lived_by(name, "", ablation));
     let (kept_age, kept_memory) = lived("brownout-remembers", "");
     let (newborn_age, _) = lived("brownout-forgets-all", "forget_at_brownout = true");
     let (body_age, learned_since) = lived(
@@ -348,6 +351,13 @@ fn a_boot_after_a_brownout_keeps_the_life_forgets_it_or_forgets_only_what_it_lea
     assert!(
         learned_since < kept_memory,
         "only what it learned since the boot: {learned_since} against {kept_memory}"
+    );
+    // A comparator keeps no life: it has nothing to forget, and its run
+    // goes on through the brownout.
+    lived_by(
+        "brownout-comparator-forgets-learned",
+        "controller = \"random-walk\"",
+        "forget_learned_at_brownout = true",
     );
 }
 
