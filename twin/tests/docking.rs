@@ -4,7 +4,7 @@ mod common;
 
 use common::{SUBSTEPS_PER_TICK, approach_pose, config_at, drive, drive_straight, world};
 use emergent_station::StationState;
-use emergent_twin::world::config::Fidelity;
+use emergent_twin::world::config::{Fidelity, ObstacleConfig, ObstacleShape};
 use emergent_twin::world::dock_outline::docked_pose;
 use emergent_twin::world::{GroundTruth, PlanarPose, WorldConfig};
 
@@ -169,6 +169,55 @@ fn a_seated_robot_with_its_motors_off_stays_on_the_pins_for_ten_minutes_and_char
             start.soc,
             end.soc
         );
+    }
+}
+
+#[test]
+fn a_robot_picked_up_from_against_an_obstacle_and_seated_by_hand_stays_on_the_pins() {
+    // Law: a caretaker's robot is at rest where it is put; where it was
+    // before, and what it touched there, no longer pushes it.
+    let band_n = working_band_n();
+    for cfg in configs() {
+        let fidelity = cfg.physics.fidelity;
+        let mut w = world(cfg.clone(), 5);
+        let pail = ObstacleConfig {
+            id: "pail".into(),
+            shape: ObstacleShape::Cylinder {
+                radius_m: 0.12,
+                height_m: 0.3,
+            },
+            pose: PlanarPose::new(0.8, 0.3, 0.0),
+            friction: 0.5,
+        };
+        if let Err(e) = w.add_obstacle(pail) {
+            panic!("{e}");
+        }
+        if let Err(e) = w.teleport_robot(PlanarPose::new(0.4, 0.3, 0.0)) {
+            panic!("{e}");
+        }
+        // Pressed into the pail at full duty, then dark.
+        drive(&mut w, 1.0, 1.0);
+        let _ = w.step(240 * 3);
+        assert!(
+            w.ground_truth().bumper_force_n > 2.0,
+            "{fidelity:?}: against the pail"
+        );
+        drive(&mut w, 0.0, 0.0);
+        if let Err(e) = w.teleport_robot(on_axis(&cfg, 0.0, 0.0)) {
+            panic!("{e}");
+        }
+        for i in 0..240 * 60 {
+            let _ = w.step(1);
+            let t = w.ground_truth();
+            assert!(
+                seated(&t, &band_n),
+                "{fidelity:?}: contact lost after {:.3} s at {:?} yaw {:.1}°: {:?}",
+                (i + 1) as f32 / 240.0,
+                t.dock_frame_position_m,
+                t.dock_relative_yaw_deg,
+                t.pins
+            );
+        }
     }
 }
 

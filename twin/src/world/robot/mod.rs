@@ -360,7 +360,7 @@ impl RobotBody {
         }
         let wheels = match &mut self.wheels {
             Wheels::Jointed(wheels) => wheels,
-            Wheels::OneBody(one_body) => return one_body.stop(),
+            Wheels::OneBody(one_body) => return one_body.picked_up(),
         };
         for (w, anchor) in wheels.iter().zip(self.wheel_anchor) {
             if let Some(b) = bodies.get_mut(*w) {

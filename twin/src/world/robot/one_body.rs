@@ -171,6 +171,10 @@ pub struct OneBody {
     rolling: [bool; 2],
     /// This substep's contacts; kept to reuse the allocation.
     contacts: Vec<Contact>,
+    /// Set when the robot was put somewhere else: rapier's contacts are
+    /// still those of where it was until its next step, so the coming
+    /// substep solves none.
+    moved: bool,
 }
 
 impl OneBody {
@@ -196,6 +200,7 @@ impl OneBody {
             omega_rad_s: [0.0; 2],
             rolling: [false; 2],
             contacts: Vec::new(),
+            moved: false,
         }
     }
 
@@ -209,10 +214,12 @@ impl OneBody {
         self.omega_rad_s
     }
 
-    /// Stops the wheels (a caretaker picked the robot up).
-    pub fn stop(&mut self) {
+    /// Stops the wheels and lets go of what the robot touched (a caretaker
+    /// picked it up and put it somewhere else).
+    pub fn picked_up(&mut self) {
         self.omega_rad_s = [0.0; 2];
         self.rolling = [false; 2];
+        self.moved = true;
     }
 
     /// Collects the contact points rapier found for the robot's colliders,
@@ -304,7 +311,11 @@ impl OneBody {
         };
         let frame = Frame::of(body);
         let push_out = PushOut::of(&world.integration_parameters);
-        self.gather(world, &frame, &push_out, dt_s);
+        if std::mem::take(&mut self.moved) {
+            self.contacts.clear();
+        } else {
+            self.gather(world, &frame, &push_out, dt_s);
+        }
         let Frame {
             com,
             inv_inertia,
