@@ -376,7 +376,7 @@ fn a_life_carries_across_two_runs_and_the_second_starts_where_the_first_ended() 
             "--out",
             &ad,
             "--duration-s",
-            "10",
+            "5",
             "--life",
             &l,
             "--quiet"
@@ -393,7 +393,7 @@ fn a_life_carries_across_two_runs_and_the_second_starts_where_the_first_ended() 
             "--out",
             &bd,
             "--duration-s",
-            "10",
+            "5",
             "--life",
             &l,
             "--quiet"
