@@ -69,7 +69,11 @@ impl StartingLife {
         &self,
         config: &OrganismConfig<SENSORS, ACTUATORS>,
     ) -> Result<Self, RigError> {
-        self.reencoded(config, NativeOrganism::restart_couplings)
+        self.with_blob(reencode(
+            &self.blob,
+            config,
+            NativeOrganism::restart_couplings,
+        ))
     }
 
     /// The same life with what it learned in the stores `what` names
@@ -85,19 +89,15 @@ impl StartingLife {
         what: Learned,
         config: &OrganismConfig<SENSORS, ACTUATORS>,
     ) -> Result<Self, RigError> {
-        self.reencoded(config, |organism| organism.forget(what))
+        self.with_blob(forgetting(&self.blob, what, config))
     }
 
-    /// Restores the life into `config`'s body, applies `change`, and
-    /// encodes it again under the same sequence number.
-    fn reencoded(
-        &self,
-        config: &OrganismConfig<SENSORS, ACTUATORS>,
-        change: impl FnOnce(&mut NativeOrganism),
-    ) -> Result<Self, RigError> {
+    /// This file's life with `blob` in place of its own; a blob that could
+    /// not be made is this file's error.
+    fn with_blob(&self, blob: Result<Vec<u8>, LinkError>) -> Result<Self, RigError> {
         Ok(Self {
             path: self.path.clone(),
-            blob: reencode(&self.blob, config, change).map_err(|source| RigError::Life {
+            blob: blob.map_err(|source| RigError::Life {
                 path: self.path.clone(),
                 source,
             })?,
